@@ -1,0 +1,50 @@
+"""``crowdplan evaluate``: a policy on indexed test cases, printed as Table 3."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from crowdplan.cli.common import add_config_args, config_from_args
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("evaluate", help="evaluate a policy on the test protocol (Table 3)")
+    p.add_argument("--policy", default="orca", help="orca, dvl or a2cmp")
+    p.add_argument("--model", help="run folder or checkpoint (default: the shipped weights)")
+    p.add_argument("--episodes", type=int, help="number of test cases (default 500)")
+    p.add_argument("--phase", choices=("test", "val"), help="case set (default test)")
+    p.add_argument("--sample", action="store_true", help="sample actions from the policy instead of greedy (A2CMP)")
+    p.add_argument("--batch", type=int, default=1, help="episodes stepped at once (1 gives true per-step latency)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--csv", help="write one row per episode to this CSV file")
+    p.add_argument("--records", help="save the episode records (.npz) for figures and animations")
+    add_config_args(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from crowdplan.evaluation.runner import evaluate, write_episode_csv
+    from crowdplan.evaluation.table import table3
+    from crowdplan.policies.registry import make_policy
+
+    cfg = config_from_args(args)
+    policy = make_policy(args.policy, cfg, args.model, mode="sample" if args.sample else "greedy")
+    result = evaluate(cfg, policy, args.episodes, args.phase, batch_size=args.batch, progress=not args.json)
+    if args.csv:
+        write_episode_csv(result, cfg, args.csv)
+    if args.records:
+        from crowdplan.records import save_records
+
+        save_records(result.records, Path(args.records), cfg)
+    if args.json:
+        print(json.dumps({"policy": args.policy, **result.summary}, indent=2))
+    else:
+        s = result.summary
+        print(table3({args.policy: s}))
+        print(
+            f"discomfort frequency {s['discomfort_frequency']:.3f}  mean min separation {s['mean_min_separation_m']:.3f} m  "
+            f"mean return {s['mean_return']:.3f}  path length {s['path_length_m']:.2f} m  ({s['episodes']} {s['phase']} cases)"
+        )
+    return 0

@@ -1,0 +1,37 @@
+"""Typed, validated configuration: frozen dataclasses whose defaults are the paper's settings."""
+
+from crowdplan.config.loader import (
+    ConfigError,
+    apply_overrides,
+    config_from_dict,
+    config_to_dict,
+    load_config,
+    save_config,
+)
+from crowdplan.config.schema import (
+    A2CMPConfig,
+    ActionConfig,
+    Config,
+    DVLConfig,
+    EvalConfig,
+    OrcaConfig,
+    RewardConfig,
+    SimConfig,
+)
+
+__all__ = [
+    "A2CMPConfig",
+    "ActionConfig",
+    "Config",
+    "ConfigError",
+    "DVLConfig",
+    "EvalConfig",
+    "OrcaConfig",
+    "RewardConfig",
+    "SimConfig",
+    "apply_overrides",
+    "config_from_dict",
+    "config_to_dict",
+    "load_config",
+    "save_config",
+]

@@ -1,0 +1,59 @@
+"""The discrete action set: the single place that maps action indices to velocities.
+
+Index 0 is "stop"; index ``1 + h * n_speeds + s`` is heading ``h * 2 pi / n_headings``
+at speed number ``s`` (paper §IV.A: 16 headings x 5 speeds + stop = 81).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from crowdplan.config import ActionConfig
+from crowdplan.sim.world import ActionError
+
+
+class ActionSet:
+    """Velocities of the discrete actions, as fractions of v_pref."""
+
+    def __init__(self, cfg: ActionConfig | None = None) -> None:
+        cfg = cfg or ActionConfig()
+        self.cfg = cfg
+        i = np.arange(1, cfg.n_speeds + 1)
+        if cfg.speed_spacing == "linear":
+            speeds = i / cfg.n_speeds  # paper: i/5 v_pref
+        else:
+            speeds = (np.exp(i / cfg.n_speeds) - 1.0) / (np.e - 1.0)  # CrowdNav's exponential spacing
+        headings = np.arange(cfg.n_headings) * 2.0 * np.pi / cfg.n_headings
+        self.speed_fractions = speeds
+        self.headings = headings
+        h, s = np.meshgrid(headings, speeds, indexing="ij")
+        unit = np.stack([np.cos(h) * s, np.sin(h) * s], axis=-1).reshape(-1, 2)
+        self._unit = np.concatenate([np.zeros((1, 2)), unit], axis=0)
+        self._unit.flags.writeable = False
+
+    @property
+    def n(self) -> int:
+        """Number of actions (81 by default)."""
+        return self._unit.shape[0]
+
+    @property
+    def unit_velocities(self) -> np.ndarray:
+        """Velocities for v_pref = 1, shape (n, 2)."""
+        return self._unit
+
+    def velocities(self, v_pref: float | np.ndarray = 1.0) -> np.ndarray:
+        """All action velocities for a v_pref: (n, 2), or (B, n, 2) for an array of B."""
+        v = np.asarray(v_pref, dtype=float)
+        return self._unit * v[..., None, None] if v.ndim else self._unit * float(v)
+
+    def to_velocity(self, index, v_pref: float | np.ndarray = 1.0) -> np.ndarray:
+        """Velocity of action index (scalar or array of B), rejecting indices outside the set."""
+        idx = np.asarray(index)
+        if not np.issubdtype(idx.dtype, np.integer):
+            if np.issubdtype(idx.dtype, np.floating) and np.all(np.isfinite(idx)) and np.all(idx == np.round(idx)):
+                idx = idx.astype(np.int64)
+            else:
+                raise ActionError(f"action {index!r} is not an integer index into the {self.n}-action set")
+        if np.any((idx < 0) | (idx >= self.n)):
+            raise ActionError(f"action index {index!r} is outside the action set [0, {self.n - 1}]")
+        return self._unit[idx] * np.asarray(v_pref, dtype=float)[..., None]

@@ -1,0 +1,1 @@
+"""Metrics over episode records and the indexed test-case runner."""

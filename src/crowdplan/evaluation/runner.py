@@ -1,0 +1,70 @@
+"""The indexed test-case runner behind ``crowdplan evaluate``."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from crowdplan.config import Config
+from crowdplan.evaluation.metrics import episode_row, summarize
+from crowdplan.policies.base import Policy
+from crowdplan.rollout import EpisodeRecord, RolloutStats, cases_for, run_episodes
+
+
+@dataclass
+class EvaluationResult:
+    policy: str
+    summary: dict
+    records: list[EpisodeRecord]
+
+
+def evaluate(
+    cfg: Config,
+    policy: Policy,
+    episodes: int | None = None,
+    phase: str | None = None,
+    batch_size: int = 1,
+    seed: int = 0,
+    progress: bool = False,
+) -> EvaluationResult:
+    """Run cases ``0..episodes-1`` of a phase (test by default) and summarise them.
+
+    Case ``i`` of the test phase is the same crowd for every policy. The decision
+    time is wall-clock time inside ``policy.act`` per robot decision; with
+    ``batch_size=1`` it is the per-step latency a robot would see.
+    """
+    n = episodes if episodes is not None else cfg.eval.episodes
+    phase = phase or cfg.eval.phase
+    stats = RolloutStats()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, desc=f"evaluate {policy.name}", unit="ep", leave=False)
+    records = run_episodes(
+        cfg,
+        policy,
+        cases_for(phase, n),
+        np.random.default_rng(np.random.SeedSequence([7, seed])),
+        batch_size=batch_size,
+        on_episode=(lambda _rec: bar.update(1)) if bar is not None else None,
+        stats=stats,
+    )
+    if bar is not None:
+        bar.close()
+    summary = summarize(records, cfg.reward, cfg.sim.discomfort_dist_m)
+    summary["decision_time_ms"] = stats.seconds_per_decision * 1e3
+    summary["phase"] = phase
+    return EvaluationResult(policy.name, summary, records)
+
+
+def write_episode_csv(result: EvaluationResult, cfg: Config, path: str | Path) -> None:
+    """One row per episode: case, outcome, time, return, minimum separation, path length."""
+    rows = [episode_row(r, cfg.reward, cfg.sim.discomfort_dist_m) for r in result.records]
+    with open(path, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]) if rows else ["case"])
+        writer.writeheader()
+        writer.writerows(rows)

@@ -1,0 +1,48 @@
+"""The small protocol every robot policy follows."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the robot observes in each of B episodes.
+
+    Attributes:
+        robot: robot full states (B, 9), layout :data:`crowdplan.types.ROBOT_FIELDS`.
+        humans: human observable states (B, N, 5), layout :data:`crowdplan.types.HUMAN_FIELDS`.
+        time_step_s: control period, needed by lookahead models.
+    """
+
+    robot: np.ndarray
+    humans: np.ndarray
+    time_step_s: float
+
+    @property
+    def batch_size(self) -> int:
+        return self.robot.shape[0]
+
+    def select(self, rows: np.ndarray) -> Observation:
+        return Observation(self.robot[rows], self.humans[rows], self.time_step_s)
+
+
+@dataclass
+class PolicyOutput:
+    """Velocities (B, 2); discrete action indices (B,) or -1 where the action is continuous; extras."""
+
+    velocities: np.ndarray
+    action_index: np.ndarray
+    extras: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """A robot policy. ``rng`` is the only source of randomness it may use."""
+
+    name: str
+
+    def act(self, obs: Observation, rng: np.random.Generator) -> PolicyOutput: ...

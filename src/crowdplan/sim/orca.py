@@ -1,0 +1,60 @@
+"""ORCA through RVO2 (the ``pyrvo`` wheel), behind two small functions.
+
+Each batch slot keeps its own RVO2 simulator: RVO2's cost is dominated by
+per-agent calls, so one shared simulator would save nothing, and separate ones
+keep every episode bit-identical whether it runs alone or in a batch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pyrvo
+
+from crowdplan.config import OrcaConfig
+
+
+def new_simulator(cfg: OrcaConfig, time_step_s: float) -> pyrvo.RVOSimulator:
+    """An empty RVO2 simulator with the field's usual agent defaults."""
+    sim = pyrvo.RVOSimulator()
+    sim.set_time_step(float(time_step_s))
+    sim.set_agent_defaults(cfg.neighbor_dist_m, cfg.max_neighbors, cfg.time_horizon_s, cfg.time_horizon_obst_s, 0.3, 1.0)
+    return sim
+
+
+def add_agents(
+    sim: pyrvo.RVOSimulator,
+    cfg: OrcaConfig,
+    pos: np.ndarray,
+    vel: np.ndarray,
+    radius: np.ndarray,
+    max_speed: np.ndarray,
+) -> None:
+    """Add agents (arrays of shape (K, 2) and (K,)) with radius + ``cfg.radius_margin_m``."""
+    nd, mn, th, tho = cfg.neighbor_dist_m, cfg.max_neighbors, cfg.time_horizon_s, cfg.time_horizon_obst_s
+    for p, v, r, s in zip(pos.tolist(), vel.tolist(), radius.tolist(), max_speed.tolist(), strict=True):
+        sim.add_agent(p, nd, mn, th, tho, r + cfg.radius_margin_m, s, v)
+
+
+def one_step_velocities(
+    cfg: OrcaConfig,
+    time_step_s: float,
+    pos: np.ndarray,
+    vel: np.ndarray,
+    radius: np.ndarray,
+    max_speed: np.ndarray,
+    pref_vel: np.ndarray,
+    which: int | None = None,
+) -> np.ndarray:
+    """ORCA's new velocity for a set of agents from scratch (used by the ORCA robot policy).
+
+    Args:
+        which: return only this agent's velocity (shape (2,)); all (K, 2) if None.
+    """
+    sim = new_simulator(cfg, time_step_s)
+    add_agents(sim, cfg, pos, vel, radius, max_speed)
+    for i, pv in enumerate(pref_vel.tolist()):
+        sim.set_agent_pref_velocity(i, pv)
+    sim.do_step()
+    if which is not None:
+        return np.asarray(sim.get_agent_velocity(which).to_tuple())
+    return np.array([sim.get_agent_velocity(i).to_tuple() for i in range(len(pos))])
