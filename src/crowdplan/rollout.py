@@ -19,7 +19,7 @@ from crowdplan.envs.rewards import TERMS, reward_terms, total_reward
 from crowdplan.policies.base import Observation, Policy
 from crowdplan.scenarios import case_rng, sample_episode
 from crowdplan.sim import CrowdWorld
-from crowdplan.types import Outcome
+from crowdplan.types import HUMAN_DIM, Outcome
 
 
 @dataclass(frozen=True)
@@ -140,7 +140,9 @@ def run_episodes(
         vel = np.zeros((b, 2))
         vel[rows] = out.velocities
         events = world.step(vel)
-        terms = reward_terms(cfg.reward, events.min_separation_m, events.collision, events.reached_goal, events.timeout, dd, dt)
+        terms = reward_terms(
+            cfg.reward, events.min_separation_m, events.collision, events.reached_goal, events.timeout, dd, dt
+        )
         for j, slot in enumerate(rows.tolist()):
             buf = buffers[slot]
             buf.robot.append(robot_all[slot])
@@ -177,7 +179,7 @@ def _finish(buf: _Buffer, world: CrowdWorld, slot: int, outcome: Outcome, dt: fl
     return EpisodeRecord(
         case=buf.case,
         robot=np.asarray(buf.robot),
-        humans=np.asarray(buf.humans).reshape(len(buf.robot), world.n_humans, -1),
+        humans=np.asarray(buf.humans).reshape(len(buf.robot), world.n_humans, HUMAN_DIM),
         human_goals=buf.goals,
         velocities=np.asarray(buf.vel),
         action_index=np.asarray(buf.index, dtype=np.int64),

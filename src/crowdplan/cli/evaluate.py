@@ -44,7 +44,8 @@ def run(args: argparse.Namespace) -> int:
         s = result.summary
         print(table3({args.policy: s}))
         print(
-            f"discomfort frequency {s['discomfort_frequency']:.3f}  mean min separation {s['mean_min_separation_m']:.3f} m  "
-            f"mean return {s['mean_return']:.3f}  path length {s['path_length_m']:.2f} m  ({s['episodes']} {s['phase']} cases)"
+            f"discomfort frequency {s['discomfort_frequency']:.3f}  "
+            f"mean min separation {s['mean_min_separation_m']:.3f} m  mean return {s['mean_return']:.3f}  "
+            f"path length {s['path_length_m']:.2f} m  ({s['episodes']} {s['phase']} cases)"
         )
     return 0

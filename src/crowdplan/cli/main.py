@@ -7,7 +7,7 @@ import importlib
 import sys
 
 # Subcommand modules under crowdplan.cli; each has add_parser(sub) that sets ``func``.
-COMMANDS = ("evaluate",)
+COMMANDS = ("evaluate", "train", "reproduce", "demo", "render", "plot", "report", "ship")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -16,8 +16,8 @@ import typing
 from pathlib import Path
 from typing import Any
 
-from crowdplan.errors import CrowdplanError
 from crowdplan.config.schema import Config, ConfigValueError
+from crowdplan.errors import CrowdplanError
 
 
 class ConfigError(CrowdplanError):

@@ -142,12 +142,26 @@ class DVLConfig:
     parallel_episodes: int = 1  # episodes collected at once between updates
 
     def __post_init__(self) -> None:
-        _check(len(self.hidden_sizes) >= 1 and all(h > 0 for h in self.hidden_sizes), "dvl.hidden_sizes", "needs positive sizes")
-        for key in ("il_epochs", "batch_size", "memory_capacity", "target_update_episodes", "validation_every", "checkpoint_every", "parallel_episodes"):
+        _check(
+            len(self.hidden_sizes) >= 1 and all(h > 0 for h in self.hidden_sizes),
+            "dvl.hidden_sizes",
+            "needs positive sizes",
+        )
+        for key in (
+            "il_epochs",
+            "batch_size",
+            "memory_capacity",
+            "target_update_episodes",
+            "validation_every",
+            "checkpoint_every",
+            "parallel_episodes",
+        ):
             _check(getattr(self, key) >= 1, f"dvl.{key}", "must be at least 1")
         for key in ("il_episodes", "rl_episodes", "batches_per_episode", "validation_cases", "epsilon_decay_episodes"):
             _check(getattr(self, key) >= 0, f"dvl.{key}", "must be non-negative")
-        _check(0 <= self.epsilon_end <= 1 and 0 <= self.epsilon_start <= 1, "dvl.epsilon_start", "epsilons lie in [0, 1]")
+        _check(
+            0 <= self.epsilon_end <= 1 and 0 <= self.epsilon_start <= 1, "dvl.epsilon_start", "epsilons lie in [0, 1]"
+        )
         _check(self.il_lr > 0 and self.rl_lr > 0, "dvl.rl_lr", "learning rates must be positive")
 
 
@@ -174,14 +188,27 @@ class A2CMPConfig:
     checkpoint_every: int = 500
 
     def __post_init__(self) -> None:
-        _check(len(self.hidden_sizes) == 2 and all(h > 0 for h in self.hidden_sizes), "a2cmp.hidden_sizes", "needs two positive sizes")
+        _check(
+            len(self.hidden_sizes) == 2 and all(h > 0 for h in self.hidden_sizes),
+            "a2cmp.hidden_sizes",
+            "needs two positive sizes",
+        )
         _choice(self.frame, "a2cmp.frame", ("robot_centric", "world"))
-        for key in ("il_epochs", "batch_size", "memory_capacity", "sync_every_episodes", "validation_every", "checkpoint_every"):
+        for key in (
+            "il_epochs",
+            "batch_size",
+            "memory_capacity",
+            "sync_every_episodes",
+            "validation_every",
+            "checkpoint_every",
+        ):
             _check(getattr(self, key) >= 1, f"a2cmp.{key}", "must be at least 1")
         for key in ("il_episodes", "rl_episodes", "minibatches_per_episode", "validation_cases"):
             _check(getattr(self, key) >= 0, f"a2cmp.{key}", "must be non-negative")
         _check(self.lr > 0 and self.il_lr > 0, "a2cmp.lr", "learning rates must be positive")
-        _check(self.entropy_coef >= 0 and self.critic_coef >= 0, "a2cmp.entropy_coef", "coefficients must be non-negative")
+        _check(
+            self.entropy_coef >= 0 and self.critic_coef >= 0, "a2cmp.entropy_coef", "coefficients must be non-negative"
+        )
 
 
 @dataclass(frozen=True)

@@ -24,10 +24,18 @@ def table3(summaries: dict[str, dict], markdown: bool = False) -> str:
         lo, hi = s["success_ci95"]
         paper = PAPER_TABLE3.get(name.split("-")[0].split(" ")[0].lower())
         paper_txt = "/".join(_fmt(v, 1 if i == 3 else 2) for i, v in enumerate(paper)) if paper else "-"
-        rows.append([
-            name, _fmt(s["success_rate"]), f"{lo:.2f}-{hi:.2f}", _fmt(s["collision_rate"]), _fmt(s["timeout_rate"]),
-            _fmt(s["nav_time_s"]), _fmt(s.get("decision_time_ms", math.nan), 3), paper_txt,
-        ])
+        rows.append(
+            [
+                name,
+                _fmt(s["success_rate"]),
+                f"{lo:.2f}-{hi:.2f}",
+                _fmt(s["collision_rate"]),
+                _fmt(s["timeout_rate"]),
+                _fmt(s["nav_time_s"]),
+                _fmt(s.get("decision_time_ms", math.nan), 3),
+                paper_txt,
+            ]
+        )
     if markdown:
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         lines += ["| " + " | ".join(r) + " |" for r in rows]

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from crowdplan.errors import CrowdplanError
-
 from crowdplan.config import SimConfig
+from crowdplan.errors import CrowdplanError
 from crowdplan.sim.state import EpisodeSpec
 
 PHASES = {"val": 0, "test": 1, "train": 2}
@@ -65,7 +64,14 @@ def sample_episode(rng: np.random.Generator, cfg: SimConfig, phase: str = "test"
 
 
 def place_without_overlap(
-    draw, rng: np.random.Generator, cfg: SimConfig, robot_pos, robot_goal, human_radius, where: str, max_tries: int = 2000
+    draw,
+    rng: np.random.Generator,
+    cfg: SimConfig,
+    robot_pos,
+    robot_goal,
+    human_radius,
+    where: str,
+    max_tries: int = 2000,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Rejection-sample starts and goals so no two agents' starts (or goals) are too close.
 

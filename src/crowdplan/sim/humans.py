@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
+import pyrvo
 
 from crowdplan.config import OrcaConfig, SimConfig
 from crowdplan.sim.geometry import preferred_velocity
 from crowdplan.sim.orca import add_agents, new_simulator
 from crowdplan.sim.state import CrowdState
+
+_to_tuple = pyrvo.Vector2.to_tuple
 
 
 class OrcaHumans:
@@ -15,48 +20,80 @@ class OrcaHumans:
 
     Humans react to the robot's observed state (position and current velocity)
     at the start of the step, as in CrowdNav. The simulators integrate the
-    humans exactly as :class:`~crowdplan.sim.world.CrowdWorld` does, so only
-    velocities are read back each step.
+    humans as :class:`~crowdplan.sim.world.CrowdWorld` does (in float32), so
+    only velocities are read back each step.
+
+    The step loop is the simulator's hot path: per slot it makes two RVO2 calls
+    per human plus three, so it keeps bound methods per slot and drives them
+    with ``map`` rather than Python loops.
     """
 
     def __init__(self, sim_cfg: SimConfig, orca_cfg: OrcaConfig, batch_size: int) -> None:
         self._sim_cfg = sim_cfg
         self._orca_cfg = orca_cfg
-        self._sims = [None] * batch_size
+        self._n = sim_cfg.n_humans
+        self._visible = sim_cfg.robot_visible
+        self._sims: list[pyrvo.RVOSimulator | None] = [None] * batch_size
+        self._calls: list[tuple | None] = [None] * batch_size  # bound RVO2 methods of each slot's simulator
         self._robot_index = sim_cfg.n_humans  # the robot is added after the humans
 
     def reset(self, slot: int, state: CrowdState) -> None:
         sim = new_simulator(self._orca_cfg, self._sim_cfg.time_step_s)
         add_agents(sim, self._orca_cfg, state.human_pos[slot], state.human_vel[slot], state.human_radius[slot], state.human_v_pref[slot])
-        if self._sim_cfg.robot_visible:
+        if self._visible:
             add_agents(
                 sim, self._orca_cfg, state.robot_pos[slot : slot + 1], state.robot_vel[slot : slot + 1],
                 state.robot_radius[slot : slot + 1], state.robot_v_pref[slot : slot + 1],
             )
+            # The robot agent only shows the humans where the robot is and how it moves: its own ORCA
+            # velocity is never read (the world moves the robot), so it needs no neighbours and no
+            # preferred velocity. Another agent's ORCA depends only on its neighbours' position,
+            # velocity and radius, so the humans' velocities are exactly as if it had them.
+            sim.set_agent_max_neighbors(self._robot_index, 0)
         self._sims[slot] = sim
+        self._calls[slot] = (
+            sim.set_agent_position, sim.set_agent_velocity, sim.set_agent_pref_velocity, sim.do_step,
+            sim.get_agent_velocity,
+        )
 
-    def velocities(self, state: CrowdState, active: np.ndarray) -> np.ndarray:
-        """New human velocities (B, N, 2) for the slots where ``active`` is true; others keep theirs."""
-        out = state.human_vel.copy()
-        n = self._sim_cfg.n_humans
+    def step_slot(self, slot: int, robot_pos: list, robot_vel: list, pref: list) -> list[tuple[float, float]]:
+        """One ORCA step of one slot: the humans' new velocities as ``(vx, vy)`` tuples.
+
+        Args:
+            slot: batch slot.
+            robot_pos, robot_vel: the robot's ``[x, y]`` at the start of the step (ignored when invisible).
+            pref: the humans' preferred velocities, one ``[x, y]`` per human.
+        """
+        set_pos, set_vel, set_pref, do_step, get_vel = self._calls[slot]
+        if self._visible:
+            set_pos(self._robot_index, robot_pos)
+            set_vel(self._robot_index, robot_vel)
+        agents = range(self._n)
+        deque(map(set_pref, agents, pref), maxlen=0)
+        do_step()
+        return list(map(_to_tuple, map(get_vel, agents)))
+
+    def velocities(self, state: CrowdState, active: np.ndarray, all_active: bool | None = None) -> np.ndarray:
+        """New human velocities (B, N, 2) for the slots where ``active`` is true; others keep theirs.
+
+        ``all_active`` (whether every slot is active) may be passed when the caller already knows it.
+        """
+        n = self._n
         if n == 0:
-            return out
+            return state.human_vel.copy()
+        if all_active is None:
+            all_active = bool(active.all())
+        rows = range(len(self._sims)) if all_active else np.flatnonzero(active).tolist()
         pref = preferred_velocity(state.human_pos, state.human_goal, state.human_v_pref).tolist()
-        visible = self._sim_cfg.robot_visible
-        robot_pos = state.robot_pos.tolist()
-        robot_vel = state.robot_vel.tolist()
-        ri = self._robot_index
-        for b in np.flatnonzero(active).tolist():
-            sim = self._sims[b]
-            if visible:
-                sim.set_agent_position(ri, robot_pos[b])
-                sim.set_agent_velocity(ri, robot_vel[b])
-                sim.set_agent_pref_velocity(ri, robot_vel[b])
-            pb = pref[b]
-            for i in range(n):
-                sim.set_agent_pref_velocity(i, pb[i])
-            sim.do_step()
-            out[b] = [sim.get_agent_velocity(i).to_tuple() for i in range(n)]
+        robot_pos, robot_vel = state.robot_pos.tolist(), state.robot_vel.tolist()
+        step_slot, values = self.step_slot, []
+        for b in rows:
+            values += step_slot(b, robot_pos[b], robot_vel[b], pref[b])
+        new = np.array(values, dtype=np.float64).reshape(-1, n, 2)
+        if all_active:
+            return new
+        out = state.human_vel.copy()
+        out[rows] = new
         return out
 
 
@@ -69,7 +106,7 @@ class ConstantVelocityHumans:
     def reset(self, slot: int, state: CrowdState) -> None:
         pass
 
-    def velocities(self, state: CrowdState, active: np.ndarray) -> np.ndarray:
+    def velocities(self, state: CrowdState, active: np.ndarray, all_active: bool | None = None) -> np.ndarray:
         delta = state.human_goal - state.human_pos
         dist = np.linalg.norm(delta, axis=-1)
         speed = np.minimum(state.human_v_pref, dist / self._dt)

@@ -8,17 +8,22 @@ tunnels). Rewards are not computed here: see :mod:`crowdplan.envs.rewards`.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from crowdplan.errors import CrowdplanError
 
 from crowdplan.config import OrcaConfig, SimConfig
 from crowdplan.sim.geometry import min_separation
-from crowdplan.sim.humans import make_humans
+from crowdplan.sim.humans import OrcaHumans, make_humans
 from crowdplan.sim.state import CrowdState, EpisodeSpec, StepEvents
 
 # A velocity may exceed v_pref by this relative amount (float32 ORCA output) before it is an error.
 SPEED_TOLERANCE = 1e-4
+
+_add_reduce = np.add.reduce
+_sqrt = np.sqrt
 
 
 class ActionError(CrowdplanError):
@@ -59,33 +64,53 @@ class CrowdWorld:
         self._humans.reset(slot, self.state)
 
     def check_velocities(self, robot_vel: np.ndarray) -> np.ndarray:
-        """Validate robot velocities (B, 2): finite and no faster than v_pref."""
-        robot_vel = np.asarray(robot_vel, dtype=np.float64)
-        if robot_vel.shape != (self.batch_size, 2):
-            raise ActionError(f"robot velocities must have shape ({self.batch_size}, 2), got {robot_vel.shape}")
-        if not np.all(np.isfinite(robot_vel)):
+        """Validate robot velocities (B, 2): finite and no faster than v_pref; returns a clipped copy."""
+        return self._checked_velocities(robot_vel)[0]
+
+    def _as_velocity_array(self, robot_vel: np.ndarray) -> np.ndarray:
+        vel = np.array(robot_vel, dtype=np.float64)  # a fresh array, so the state never aliases the caller's
+        if vel.shape != (self.batch_size, 2):
+            raise ActionError(f"robot velocities must have shape ({self.batch_size}, 2), got {vel.shape}")
+        return vel
+
+    def _checked_velocities(self, robot_vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Checked velocities (a fresh array) and their speeds."""
+        vel = self._as_velocity_array(robot_vel)
+        speed = _sqrt(_add_reduce(vel * vel, axis=1))
+        if (speed <= self.state.robot_v_pref).all():  # the usual case: finite and within v_pref, nothing to clip
+            return vel, speed
+        return self._clip_velocities(vel, speed)
+
+    def _clip_velocities(self, vel: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Reject non-finite or too fast velocities; clip the tolerated float excess so v_pref is a hard limit."""
+        v_pref = self.state.robot_v_pref
+        if not np.all(np.isfinite(vel)):
             raise ActionError("robot velocity contains NaN or infinity; policies must output finite velocities")
-        speed = np.linalg.norm(robot_vel, axis=1)
-        limit = self.state.robot_v_pref * (1.0 + SPEED_TOLERANCE) + 1e-9
-        too_fast = speed > limit
-        if np.any(too_fast & ~self.done):
-            b = int(np.flatnonzero(too_fast & ~self.done)[0])
+        limit = v_pref * (1.0 + SPEED_TOLERANCE) + 1e-9
+        too_fast = (speed > limit) & ~self.done
+        if np.any(too_fast):
+            b = int(np.flatnonzero(too_fast)[0])
             raise ActionError(
-                f"robot speed {speed[b]:.4f} m/s exceeds v_pref {self.state.robot_v_pref[b]:.4f} m/s; "
+                f"robot speed {speed[b]:.4f} m/s exceeds v_pref {v_pref[b]:.4f} m/s; "
                 "scale the velocity down or use the discrete action set"
             )
-        # Clip the tolerated float excess so v_pref is a hard limit.
-        scale = np.where(speed > self.state.robot_v_pref, self.state.robot_v_pref / np.maximum(speed, 1e-12), 1.0)
-        return robot_vel * scale[:, None]
+        scale = np.where(speed > v_pref, v_pref / np.maximum(speed, 1e-12), 1.0)
+        vel = vel * scale[:, None]
+        return vel, _sqrt(_add_reduce(vel * vel, axis=1))
 
     def step(self, robot_vel: np.ndarray) -> StepEvents:
         """Advance every running slot by one time step with the given robot velocities.
 
         Finished slots are left untouched (their events are all false) until reset.
         """
-        robot_vel = self.check_velocities(robot_vel)
-        s, dt, active = self.state, self._dt, ~self.done
-        human_vel = self._humans.velocities(s, active)
+        if self.batch_size == 1 and not self.done[0]:
+            return self._step_one(robot_vel)
+        robot_vel, speed = self._checked_velocities(robot_vel)
+        s, dt, done = self.state, self._dt, self.done
+        # Every slot running is the common case; it skips the masking (same numbers either way).
+        all_active = not done.any()
+        active = ~done
+        human_vel = self._humans.velocities(s, active, all_active)
 
         if self.n_humans:
             gaps = min_separation(s.robot_pos, robot_vel, s.robot_radius, s.human_pos, human_vel, s.human_radius, dt)
@@ -93,24 +118,107 @@ class CrowdWorld:
         else:
             dmin = np.full(self.batch_size, np.inf)
 
-        act = active[:, None]
-        s.robot_pos = np.where(act, s.robot_pos + robot_vel * dt, s.robot_pos)
-        s.robot_vel = np.where(act, robot_vel, s.robot_vel)
-        moving = np.linalg.norm(robot_vel, axis=1) > 1e-9
-        s.robot_theta = np.where(active & moving, np.arctan2(robot_vel[:, 1], robot_vel[:, 0]), s.robot_theta)
-        s.human_pos = np.where(act[..., None], s.human_pos + human_vel * dt, s.human_pos)
+        heading = np.arctan2(robot_vel[:, 1], robot_vel[:, 0])
+        moving = speed > 1e-9
+        if all_active:
+            s.robot_pos = s.robot_pos + robot_vel * dt
+            s.robot_vel = robot_vel
+            s.robot_theta = np.where(moving, heading, s.robot_theta)
+            s.human_pos = s.human_pos + human_vel * dt
+            self.steps = self.steps + 1
+        else:
+            act = active[:, None]
+            s.robot_pos = np.where(act, s.robot_pos + robot_vel * dt, s.robot_pos)
+            s.robot_vel = np.where(act, robot_vel, s.robot_vel)
+            s.robot_theta = np.where(active & moving, heading, s.robot_theta)
+            s.human_pos = np.where(act[..., None], s.human_pos + human_vel * dt, s.human_pos)
+            self.steps = self.steps + active
         s.human_vel = human_vel
-        self.steps = self.steps + active
         s.time_s = self.steps * dt
 
-        collision = active & (dmin < 0.0)
-        to_goal = np.linalg.norm(s.robot_pos - s.robot_goal, axis=1)
-        reached = active & ~collision & (to_goal < s.robot_radius)
-        timeout = active & ~collision & ~reached & (self.steps >= self._max_steps)
-        self.done = self.done | collision | reached | timeout
+        to_goal = s.robot_pos - s.robot_goal
+        to_goal = _sqrt(_add_reduce(to_goal * to_goal, axis=1))
+        collision = dmin < 0.0
+        reached = (to_goal < s.robot_radius) & ~collision
+        timeout = (self.steps >= self._max_steps) & ~(collision | reached)
+        if not all_active:
+            collision &= active
+            reached &= active
+            timeout &= active
+            dmin = np.where(active, dmin, np.inf)
+        self.done = done | collision | reached | timeout
+        return StepEvents(min_separation_m=dmin, collision=collision, reached_goal=reached, timeout=timeout)
+
+    def _step_one(self, robot_vel: np.ndarray) -> StepEvents:
+        """:meth:`step` for a running one-slot world (the Gymnasium env's), on Python floats.
+
+        At B = 1 numpy's per-call overhead is most of the cost, so this performs the
+        batched path's arithmetic operation for operation on Python floats (IEEE
+        doubles, as in numpy; ``arctan2`` stays numpy's). Its episodes are
+        bit-identical to the batched path's, which the tests check.
+        """
+        s, dt, n = self.state, self._dt, self.n_humans
+        vel = self._as_velocity_array(robot_vel)
+        ((vx, vy),) = vel.tolist()
+        speed = math.sqrt(vx * vx + vy * vy)
+        if not speed <= s.robot_v_pref[0]:  # also NaN
+            vel, speeds = self._clip_velocities(vel, np.array([speed]))
+            ((vx, vy),) = vel.tolist()
+            speed = float(speeds[0])
+        ((rx, ry),) = s.robot_pos.tolist()
+        ((gx, gy),) = s.robot_goal.tolist()
+        robot_radius = float(s.robot_radius[0])
+        human_pos = s.human_pos[0].tolist()
+        human_radius = s.human_radius[0].tolist()
+
+        # Humans choose velocities from the state at the start of the step.
+        if n == 0:
+            human_vel = []
+        elif isinstance(self._humans, OrcaHumans):
+            pref = []
+            for (px, py), (hgx, hgy), v_pref in zip(human_pos, s.human_goal[0].tolist(), s.human_v_pref[0].tolist()):
+                dx, dy = hgx - px, hgy - py  # geometry.preferred_velocity
+                dist = math.sqrt(dx * dx + dy * dy)
+                scale = (dist if dist < v_pref else v_pref) / dist if dist > 1e-9 else 0.0
+                pref.append((dx * scale, dy * scale))
+            human_vel = self._humans.step_slot(0, [rx, ry], s.robot_vel[0].tolist(), pref)
+        else:
+            human_vel = self._humans.velocities(s, ~self.done, True)[0].tolist()
+
+        # Closest approach over the step (geometry.min_separation), then constant-velocity moves.
+        dmin = math.inf
+        new_pos = []
+        for (px, py), (hvx, hvy), radius in zip(human_pos, human_vel, human_radius):
+            qx, qy = rx - px, ry - py
+            wx, wy = vx - hvx, vy - hvy
+            speed_sq = wx * wx + wy * wy
+            t = 0.0
+            if speed_sq > 0.0:
+                t = -((qx * wx + qy * wy) / speed_sq)
+                t = 0.0 if t < 0.0 else (dt if t > dt else t)  # clip to [0, dt]
+            nx, ny = qx + wx * t, qy + wy * t
+            gap = math.sqrt(nx * nx + ny * ny) - robot_radius - radius
+            if gap < dmin:
+                dmin = gap
+            new_pos.append((px + hvx * dt, py + hvy * dt))
+
+        rx, ry = rx + vx * dt, ry + vy * dt
+        s.robot_pos = np.array([[rx, ry]])
+        s.robot_vel = vel
+        s.robot_theta = np.arctan2(vel[:, 1], vel[:, 0]) if speed > 1e-9 else s.robot_theta.copy()
+        s.human_pos = np.array(new_pos, dtype=np.float64).reshape(1, n, 2)
+        s.human_vel = np.array(human_vel, dtype=np.float64).reshape(1, n, 2)
+        self.steps = self.steps + 1
+        s.time_s = self.steps * dt
+
+        dx, dy = rx - gx, ry - gy
+        collision = dmin < 0.0
+        reached = not collision and math.sqrt(dx * dx + dy * dy) < robot_radius
+        timeout = not (collision or reached) and int(self.steps[0]) >= self._max_steps
+        self.done = np.array([collision or reached or timeout])
         return StepEvents(
-            min_separation_m=np.where(active, dmin, np.inf),
-            collision=collision,
-            reached_goal=reached,
-            timeout=timeout,
+            min_separation_m=np.array([dmin]),
+            collision=np.array([collision]),
+            reached_goal=np.array([reached]),
+            timeout=np.array([timeout]),
         )

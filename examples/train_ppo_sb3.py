@@ -1,0 +1,85 @@
+"""Train Stable-Baselines3's PPO on a crowdplan env, unchanged, then score it on the indexed test cases.
+
+    pip install "stable-baselines3==2.9.2"     # or: pip install -e ".[sb3]"
+    python examples/train_ppo_sb3.py                       # a tiny smoke-sized run (2048 steps)
+    python examples/train_ppo_sb3.py --timesteps 2000000 --n-envs 8 --out runs/ppo.zip
+
+PPO from scratch on this sparse reward needs millions of steps; the paper's methods
+start from ORCA demonstrations instead (``crowdplan train``). The discount is the
+paper's, gamma ** (dt * v_pref) per step, so returns are comparable with crowdplan's.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import gymnasium as gym
+import numpy as np
+
+import crowdplan.envs  # noqa: F401  (registers the ids)
+from crowdplan.envs.rewards import step_discount
+from crowdplan.types import Outcome
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    p.add_argument("--env-id", default="crowdplan/CircleCrossing-v0", choices=sorted(crowdplan.envs.ENV_IDS))
+    p.add_argument("--timesteps", type=int, default=2048, help="training budget in env steps (default: tiny)")
+    p.add_argument("--n-envs", type=int, default=1, help="parallel envs (SB3's DummyVecEnv)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    p.add_argument("--observation", default="flat", choices=("flat", "structured"))
+    p.add_argument("--eval-episodes", type=int, default=20, help="indexed test cases scored after training")
+    p.add_argument("--out", default=None, help="save the trained model here (.zip)")
+    p.add_argument("--device", default="cpu")
+    return p.parse_args(argv)
+
+
+def main(argv=None) -> dict:
+    """Train, evaluate on test cases 0..N-1 and return the model and the outcome rates."""
+    try:
+        from stable_baselines3 import PPO
+        from stable_baselines3.common.env_util import make_vec_env
+    except ImportError:
+        raise SystemExit('this example needs Stable-Baselines3: pip install "stable-baselines3==2.9.2"') from None
+    args = parse_args(argv)
+    env_kwargs = {"overrides": args.overrides, "observation": args.observation, "phase": "train"}
+    venv = make_vec_env(args.env_id, n_envs=args.n_envs, seed=args.seed, env_kwargs=env_kwargs)
+    cfg = venv.envs[0].unwrapped.cfg
+    gamma = float(step_discount(cfg.reward, cfg.sim.time_step_s, cfg.sim.robot_v_pref))
+    n_steps = max(64, min(2048, args.timesteps // args.n_envs))  # one rollout at least, even for a tiny budget
+    model = PPO(
+        "MultiInputPolicy" if args.observation == "structured" else "MlpPolicy",
+        venv,
+        n_steps=n_steps,
+        batch_size=64,
+        gamma=gamma,
+        seed=args.seed,
+        device=args.device,
+        verbose=0,
+    )
+    model.learn(total_timesteps=args.timesteps)
+    if args.out:
+        model.save(args.out)
+
+    # Score on the indexed test cases: the same crowds `crowdplan evaluate` uses.
+    env = gym.make(args.env_id, phase="test", overrides=args.overrides, observation=args.observation)
+    outcomes = []
+    for case in range(args.eval_episodes):
+        obs, info = env.reset(options={"case": case})
+        done = False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, info = env.step(int(action))
+            done = terminated or truncated
+        outcomes.append(info["outcome"])
+    env.close()
+    ended = (Outcome.SUCCESS, Outcome.COLLISION, Outcome.TIMEOUT)
+    rates = {f"{o.name.lower()}_rate": float(np.mean([x == o for x in outcomes])) for o in ended}
+    summary = ", ".join(f"{k} {v:.2f}" for k, v in rates.items())
+    print(f"PPO after {model.num_timesteps} steps on {args.eval_episodes} test cases: {summary}")
+    return {"model": model, **rates}
+
+
+if __name__ == "__main__":
+    main()

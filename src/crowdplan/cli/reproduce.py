@@ -1,0 +1,35 @@
+"""``crowdplan reproduce``: the whole paper pipeline into one folder, resumable."""
+
+from __future__ import annotations
+
+import argparse
+from importlib import resources
+
+from crowdplan.cli.common import add_config_args, config_from_args
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("reproduce", help="ORCA demos -> DVL -> A2CMP (+ without IL) -> Table 3, Figure 4, report")
+    p.add_argument("--out", default="runs/reproduce", help="output folder (default runs/reproduce)")
+    p.add_argument("--resume", action="store_true", help="continue a stopped run in --out")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    p.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    p.add_argument("--episodes", type=int, default=500, help="test cases per policy (default 500)")
+    p.add_argument("--quick", action="store_true", help="tiny budgets that only check the pipeline runs")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_config_args(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from crowdplan.training.reproduce import Pipeline
+
+    if args.quick and not args.config:
+        args.config = str(resources.files("crowdplan") / "configs" / "quick.toml")
+    cfg = config_from_args(args, [f"seed={args.seed}"])
+    pipe = Pipeline(
+        cfg, args.out, resume=args.resume, overwrite=args.overwrite, episodes=args.episodes, progress=not args.quiet
+    )
+    report = pipe.run()
+    print(f"report: {report}")
+    return 0

@@ -1,0 +1,69 @@
+"""``crowdplan train dvl|a2cmp``: one training run into a run folder, resumable."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from crowdplan.cli.common import add_config_args, config_from_args
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("train", help="train DVL or A2CMP (run folder with config, metrics and checkpoints)")
+    p.add_argument("algo", choices=("dvl", "a2cmp"), help="algorithm")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--out", help="new run folder (default runs/<algo>-seed<seed>)")
+    where.add_argument("--resume", metavar="RUN_DIR", help="continue a killed run from its last checkpoint")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
+    p.add_argument("--seed", type=int, help="training seed (config key seed)")
+    p.add_argument(
+        "--teacher", help="A2CMP: DVL run folder or checkpoint giving the demonstrations (default: shipped DVL)"
+    )
+    p.add_argument("--no-il", action="store_true", help="A2CMP without imitation learning (the paper's ablation)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_config_args(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from crowdplan.config import load_config
+
+    if args.resume:
+        run_dir = Path(args.resume)
+        if not (run_dir / "config.toml").is_file():
+            from crowdplan.training.runs import RunDirError
+
+            raise RunDirError(f"cannot resume {str(run_dir)!r}: it holds no config.toml")
+        cfg = load_config(run_dir / "config.toml")
+    else:
+        extra = [f"seed={args.seed}"] if args.seed is not None else []
+        if args.no_il:
+            extra.append("a2cmp.imitation=false")
+        cfg = config_from_args(args, extra)
+        run_dir = Path(args.out or f"runs/{args.algo}{'-noil' if args.no_il else ''}-seed{cfg.seed}")
+    best = train(
+        args.algo,
+        cfg,
+        run_dir,
+        resume=bool(args.resume),
+        overwrite=args.overwrite,
+        teacher=args.teacher,
+        progress=not args.quiet,
+    )
+    print(f"best checkpoint: {best}")
+    return 0
+
+
+def train(algo: str, cfg, run_dir: Path, resume: bool, overwrite: bool, teacher: str | None, progress: bool) -> Path:
+    """Library entry shared with ``crowdplan reproduce``."""
+    if algo == "dvl":
+        from crowdplan.training.dvl import DVLTrainer
+
+        return DVLTrainer(cfg, run_dir, resume=resume, overwrite=overwrite, progress=progress).train()
+    from crowdplan.policies.registry import make_policy
+    from crowdplan.training.a2cmp import A2CMPTrainer
+
+    teacher_policy = make_policy("dvl", cfg, teacher) if cfg.a2cmp.imitation else None
+    return A2CMPTrainer(
+        cfg, run_dir, teacher=teacher_policy, resume=resume, overwrite=overwrite, progress=progress
+    ).train()

@@ -1,0 +1,49 @@
+"""A2CMP's robot policy: the actor's softmax over the 81 action labels (paper §IV.A)."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from crowdplan import types as T
+from crowdplan.envs.actions import ActionSet
+from crowdplan.policies.base import Observation, PolicyOutput
+from crowdplan.policies.features import joint_state
+from crowdplan.policies.networks import ActorCritic
+
+
+def sample_categorical(probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """One draw per row of (B, K) probabilities, from the passed generator only."""
+    cdf = np.cumsum(probs, axis=1)
+    u = rng.random(probs.shape[0])[:, None] * cdf[:, -1:]
+    return np.minimum((cdf < u).sum(axis=1), probs.shape[1] - 1)
+
+
+class A2CMPPolicy:
+    """Acts greedily (evaluation, the paper's protocol) or by sampling from pi (training)."""
+
+    name = "a2cmp"
+
+    def __init__(
+        self, net: ActorCritic, actions: ActionSet, frame: str = "robot_centric", mode: str = "greedy"
+    ) -> None:
+        if mode not in ("greedy", "sample"):
+            raise ValueError(f"mode must be 'greedy' or 'sample', got {mode!r}")
+        self.net = net
+        self.actions = actions
+        self.frame = frame
+        self.mode = mode
+
+    def distribution(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
+        """Action probabilities (B, K) and state values (B,)."""
+        x = torch.from_numpy(joint_state(obs.robot, obs.humans, self.frame).astype(np.float32))
+        with torch.inference_mode():
+            logits, value = self.net(x)
+            probs = torch.softmax(logits.double(), dim=-1).numpy()
+        return probs, value.numpy().astype(np.float64)
+
+    def act(self, obs: Observation, rng: np.random.Generator) -> PolicyOutput:
+        probs, value = self.distribution(obs)
+        idx = sample_categorical(probs, rng) if self.mode == "sample" else np.argmax(probs, axis=1)
+        vel = self.actions.to_velocity(idx, obs.robot[:, T.R_VPREF])
+        return PolicyOutput(velocities=vel, action_index=idx, extras={"action_probs": probs, "value": value})

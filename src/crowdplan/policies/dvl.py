@@ -1,0 +1,91 @@
+"""Deep V-learning's robot policy: one-step lookahead on a learned state value (paper Eq. 10).
+
+a_t = argmax_a R(s, a) + gamma^(dt v_pref) V(s'_a). The next state s'_a comes
+from an explicit transition model: the robot moves by a and the humans keep
+their observed velocities (constant velocity). The policy never touches the
+simulator, so it uses no privileged look at the humans' true next states
+(CrowdNav's ``query_env`` does). R is :mod:`crowdplan.envs.rewards`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from crowdplan import types as T
+from crowdplan.config import RewardConfig, SimConfig
+from crowdplan.envs.actions import ActionSet
+from crowdplan.envs.rewards import reward_terms, step_discount, total_reward
+from crowdplan.policies.base import Observation, PolicyOutput
+from crowdplan.policies.features import value_features
+from crowdplan.policies.mlp import MLP
+from crowdplan.sim.geometry import min_separation
+
+
+def lookahead(
+    robot: np.ndarray, humans: np.ndarray, unit_velocities: np.ndarray, time_step_s: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Constant-velocity transition model for every candidate action.
+
+    Args:
+        robot: (B, 9) robot full states; humans: (B, N, 5); unit_velocities: (K, 2) for v_pref = 1.
+
+    Returns:
+        next robot states (B, K, 9), next humans (B, N, 5) (the same for every action),
+        minimum separation over the step (B, K) and goal reached (B, K).
+    """
+    b, k = robot.shape[0], unit_velocities.shape[0]
+    vel = unit_velocities[None] * robot[:, None, T.R_VPREF, None]  # (B, K, 2)
+    pos = robot[:, None, T.R_PX : T.R_PY + 1]
+    radius = np.broadcast_to(robot[:, None, T.R_RADIUS], (b, k))
+    hpos = humans[:, None, :, T.H_PX : T.H_PY + 1]
+    hvel = humans[:, None, :, T.H_VX : T.H_VY + 1]
+    if humans.shape[1]:
+        gaps = min_separation(pos, vel, radius, hpos, hvel, humans[:, None, :, T.H_RADIUS], time_step_s)
+        dmin = gaps.min(axis=-1)
+    else:
+        dmin = np.full((b, k), np.inf)
+    nxt = np.repeat(robot[:, None, :], k, axis=1)
+    nxt[..., T.R_PX : T.R_PY + 1] = pos + vel * time_step_s
+    nxt[..., T.R_VX : T.R_VY + 1] = vel
+    moving = np.hypot(vel[..., 0], vel[..., 1]) > 1e-9
+    nxt[..., T.R_THETA] = np.where(moving, np.arctan2(vel[..., 1], vel[..., 0]), robot[:, None, T.R_THETA])
+    goal_dist = np.hypot(nxt[..., T.R_GX] - nxt[..., T.R_PX], nxt[..., T.R_GY] - nxt[..., T.R_PY])
+    reached = goal_dist < robot[:, None, T.R_RADIUS]
+    nxt_h = humans.copy()
+    nxt_h[..., T.H_PX : T.H_PY + 1] += humans[..., T.H_VX : T.H_VY + 1] * time_step_s
+    return nxt, nxt_h, dmin, reached
+
+
+class DVLPolicy:
+    """Greedy one-step lookahead on a value network; all B x 81 candidates in one forward pass."""
+
+    name = "dvl"
+
+    def __init__(self, value_net: MLP, actions: ActionSet, reward_cfg: RewardConfig, sim_cfg: SimConfig) -> None:
+        self.value_net = value_net
+        self.actions = actions
+        self.reward_cfg = reward_cfg
+        self.discomfort_dist_m = sim_cfg.discomfort_dist_m
+
+    def action_values(self, obs: Observation) -> np.ndarray:
+        """R(s, a) + gamma^(dt v_pref) V(s'_a) for every action, shape (B, K).
+
+        Candidates that end the episode (collision or goal) are not bootstrapped:
+        their value is the terminal reward alone (CrowdNav adds V(s') there too).
+        """
+        dt = obs.time_step_s
+        nxt, nxt_h, dmin, reached = lookahead(obs.robot, obs.humans, self.actions.unit_velocities, dt)
+        collision = dmin < 0.0
+        no = np.zeros_like(collision)
+        r = total_reward(reward_terms(self.reward_cfg, dmin, collision, reached, no, self.discomfort_dist_m, dt))
+        k = nxt.shape[1]
+        hum = np.broadcast_to(nxt_h[:, None], (nxt_h.shape[0], k, *nxt_h.shape[1:]))
+        v = self.value_net(value_features(nxt, hum).astype(np.float32)).astype(np.float64)
+        gamma = step_discount(self.reward_cfg, dt, obs.robot[:, T.R_VPREF])[:, None]
+        return r + gamma * v * ~(collision | reached)
+
+    def act(self, obs: Observation, rng: np.random.Generator | None = None) -> PolicyOutput:
+        q = self.action_values(obs)
+        idx = np.argmax(q, axis=1)
+        vel = self.actions.to_velocity(idx, obs.robot[:, T.R_VPREF])
+        return PolicyOutput(velocities=vel, action_index=idx, extras={"action_values": q})

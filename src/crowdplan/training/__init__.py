@@ -1,0 +1,1 @@
+"""Learning: demonstrations, imitation, deep V-learning, A2CMP, checkpoints and run folders."""

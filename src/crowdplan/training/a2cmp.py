@@ -1,0 +1,237 @@
+"""A2CMP, Algorithm 3 with the parameters of Table 2.
+
+Phases: demonstrations by a trained DVL -> imitation (actor: cross-entropy on
+DVL's action labels; critic: discounted returns) -> RL. Each RL episode is
+acted by the behaviour network theta (sampling from pi); its qualified
+transitions enter the replay memory E as <s, a, V(s)> with
+V(s) = r + gamma^(dt v_pref) V'(s'; theta'_v) (Eq. 19 read at the next state,
+0 after a terminal state), computed with the learner critic when stored. After
+each episode N minibatches of L are drawn; A = V(s) - V'(s) (Eq. 21); the
+learner minimises L_pi + lambda L_v (Eq. 26); theta <- theta' every K episodes.
+With ``a2cmp.imitation = false`` the IL phase is skipped (the paper's ablation).
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from crowdplan.config import Config
+from crowdplan.config.loader import to_toml
+from crowdplan.envs.actions import ActionSet
+from crowdplan.policies.a2cmp import A2CMPPolicy
+from crowdplan.policies.base import Policy
+from crowdplan.policies.features import joint_state
+from crowdplan.policies.networks import ActorCritic
+from crowdplan.rollout import Case, run_episodes
+from crowdplan.training import checkpoint as ckpt
+from crowdplan.training.common import (
+    better,
+    episode_metrics,
+    progress_bar,
+    qualified,
+    setup_threads,
+    stream_seed,
+    transitions,
+    validate,
+)
+from crowdplan.training.imitation import collect_demonstrations, demonstration_arrays, imitate_actor_critic
+from crowdplan.training.losses import a2cmp_losses, td_targets
+from crowdplan.training.memory import ReplayMemory
+from crowdplan.training.runs import MetricsWriter, prepare_run_dir
+from crowdplan.types import joint_state_dim
+
+
+class A2CMPTrainer:
+    """Algorithm 3. ``teacher`` is the trained DVL policy that provides demonstrations D."""
+
+    def __init__(
+        self,
+        cfg: Config,
+        run_dir: str | Path,
+        teacher: Policy | None = None,
+        resume: bool = False,
+        overwrite: bool = False,
+        progress: bool = True,
+    ) -> None:
+        self.cfg, self.ac = cfg, cfg.a2cmp
+        algo = "a2cmp" if self.ac.imitation else "a2cmp_noil"
+        self.run_dir = prepare_run_dir(run_dir, cfg, algo, resume, overwrite)
+        self.teacher = teacher
+        self.progress = progress
+        setup_threads(cfg.seed)
+        self.actions = ActionSet(cfg.actions)
+        d = joint_state_dim(cfg.sim.n_humans)
+        self.learner = ActorCritic(d, self.actions.n, self.ac.hidden_sizes)  # theta', theta'_v
+        self.behaviour = copy.deepcopy(self.learner)  # theta, theta_v
+        self.optimizer = torch.optim.Adam(self.learner.parameters(), lr=self.ac.lr)
+        self.memory = ReplayMemory(
+            self.ac.memory_capacity,
+            {
+                "state": ((d,), "float32"),
+                "action": ((), "int64"),
+                "target": ((), "float32"),
+            },
+        )
+        self.rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 21]))
+        self.stage = "il" if self.ac.imitation else "rl"
+        self.episode, self.best, self.elapsed_s, self.il_summary = 0, None, 0.0, None
+        self.stream = stream_seed(cfg.seed, "a2cmp_rl" if self.ac.imitation else "a2cmp_noil_rl")
+        if resume and (self.run_dir / "checkpoints" / "last.safetensors").is_file():
+            self._load(self.run_dir / "checkpoints" / "last.safetensors")
+        if self.stage == "il" and teacher is None:
+            raise ValueError("A2CMP with imitation needs a trained DVL teacher (or set a2cmp.imitation=false)")
+
+    def _encode(self, robot, humans):
+        return joint_state(robot, humans, self.ac.frame)
+
+    def policy(self, mode: str = "greedy", net: ActorCritic | None = None) -> A2CMPPolicy:
+        return A2CMPPolicy(net or self.learner, self.actions, self.ac.frame, mode=mode)
+
+    # -- phases ------------------------------------------------------------------------------
+    def imitation(self) -> None:
+        """Algorithm 3 lines 1-3."""
+        cfg = self.cfg
+        bar = progress_bar(self.ac.il_episodes, 0, "a2cmp demonstrations (DVL)", self.progress)
+        recs = collect_demonstrations(
+            cfg, self.teacher, self.ac.il_episodes, stream_seed(cfg.seed, "dvl_demos"), self.rng, bar=bar
+        )
+        bar.close()
+        if not recs:
+            raise RuntimeError("the DVL teacher produced no qualified episode (all timed out); train it longer")
+        if any((r.action_index < 0).any() for r in recs):
+            raise ValueError("the teacher must act in the discrete action set (DVL does; ORCA does not)")
+        data = demonstration_arrays(recs, self._encode, cfg)
+        hist = imitate_actor_critic(
+            self.learner, data, self.ac.il_epochs, self.ac.il_lr, self.ac.batch_size, self.ac.critic_coef, self.rng
+        )
+        self.behaviour.load_state_dict(self.learner.state_dict())
+        succ = sum(r.outcome.name == "SUCCESS" for r in recs)
+        self.il_summary = {
+            "demonstrations": len(recs),
+            "teacher_success_of_qualified": succ / len(recs),
+            "samples": len(data["state"]),
+            **(hist[-1] if hist else {}),
+        }
+        self.stage = "rl"
+        self._save("last")
+
+    def store(self, rec) -> None:
+        """Eq. 19 targets with the learner critic at storage time; only qualified episodes (line 13)."""
+        tr = transitions(rec, self._encode, self.cfg)
+        with torch.no_grad():
+            _, v_next = self.learner(torch.from_numpy(tr["next_state"]))
+        target = td_targets(tr["reward"], v_next.numpy(), tr["done"], tr["discount"])
+        self.memory.push(state=tr["state"], action=tr["action"], target=target.astype(np.float32))
+
+    def optimise(self) -> dict[str, float]:
+        """Lines 16-26: N minibatches of L, Eqs. 21-26."""
+        out: dict[str, float] = {}
+        if len(self.memory) == 0:
+            return out
+        for _ in range(self.ac.minibatches_per_episode):
+            b = self.memory.sample(self.rng, self.ac.batch_size)
+            logits, values = self.learner(torch.from_numpy(b["state"]))
+            losses = a2cmp_losses(
+                logits,
+                values,
+                torch.from_numpy(b["action"]),
+                torch.from_numpy(b["target"]),
+                self.ac.entropy_coef,
+                self.ac.critic_coef,
+            )
+            self.optimizer.zero_grad()
+            losses["total"].backward()
+            self.optimizer.step()
+            out = {f"losses/{k}": float(v.item()) for k, v in losses.items()}
+        return out
+
+    def train(self) -> Path:
+        """Run (or finish) every phase; returns the path of the best checkpoint."""
+        t0 = time.perf_counter() - self.elapsed_s
+        if self.stage == "il":
+            self.imitation()
+        metrics = MetricsWriter(self.run_dir / "metrics.jsonl", keep_until_episode=self.episode)
+        val_log = MetricsWriter(self.run_dir / "validation.jsonl", keep_until_episode=self.episode)
+        bar = progress_bar(self.ac.rl_episodes, self.episode, "a2cmp reinforcement learning", self.progress)
+        try:
+            while self.episode < self.ac.rl_episodes:
+                acting = self.policy("sample", self.behaviour)
+                rec = run_episodes(self.cfg, acting, [Case("train", self.episode, self.stream)], self.rng)[0]
+                if qualified(rec):
+                    self.store(rec)
+                losses = self.optimise()
+                self.episode += 1
+                metrics.write(episode_metrics(rec, self.episode, self.cfg, **losses))
+                bar.update(1)
+                self._periodic(metrics, val_log)
+        finally:
+            bar.close()
+            self.elapsed_s = time.perf_counter() - t0
+            metrics.close()
+            val_log.close()
+        self.stage = "done"
+        self._save("last")
+        best = self.run_dir / "checkpoints" / "best.safetensors"
+        if not best.is_file():
+            self._save("best")
+        return best
+
+    def _periodic(self, metrics: MetricsWriter, val_log: MetricsWriter) -> None:
+        ac = self.ac
+        if self.episode % ac.sync_every_episodes == 0:
+            self.behaviour.load_state_dict(self.learner.state_dict())  # line 27
+        if ac.validation_cases and self.episode % ac.validation_every == 0:
+            summary = validate(self.cfg, self.policy("greedy"), ac.validation_cases)
+            val_log.write({"episode": self.episode, **summary})
+            val_log.flush()
+            if better(summary, self.best):
+                self.best = summary
+                self._save("best")
+        if self.episode % ac.checkpoint_every == 0:
+            metrics.flush()
+            val_log.flush()
+            self._save("last")
+
+    # -- checkpoints -------------------------------------------------------------------------
+    def _save(self, which: str) -> None:
+        tensors = ckpt.prefixed("model.", self.learner.state_dict())
+        meta = {
+            "kind": "a2cmp",
+            "input_dim": self.learner.input_dim,
+            "hidden_sizes": list(self.learner.hidden_sizes),
+            "config_toml": to_toml(self.cfg),
+            "episode": self.episode,
+            "stage": self.stage,
+            "best_validation": self.best,
+            "seed": self.cfg.seed,
+            "il_summary": self.il_summary,
+        }
+        if which == "last":
+            opt_t, opt_plain = ckpt.optimizer_to_tensors(self.optimizer, "optim.")
+            tensors.update(ckpt.prefixed("behaviour.", self.behaviour.state_dict()))
+            tensors.update(opt_t)
+            tensors.update(
+                {
+                    f"memory.{k}": torch.from_numpy(np.ascontiguousarray(v))
+                    for k, v in self.memory.state_arrays().items()
+                }
+            )
+            tensors["torch_rng"] = torch.get_rng_state()
+            meta.update({"optimizer": opt_plain, "rng": ckpt.rng_to_json(self.rng), "elapsed_s": self.elapsed_s})
+        ckpt.save_checkpoint(self.run_dir / "checkpoints" / f"{which}.safetensors", tensors, meta)
+
+    def _load(self, path: Path) -> None:
+        tensors, meta = ckpt.load_checkpoint(path, kind="a2cmp")
+        self.learner.load_state_dict(ckpt.unprefixed("model.", tensors))
+        self.behaviour.load_state_dict(ckpt.unprefixed("behaviour.", tensors))
+        ckpt.optimizer_from_tensors(self.optimizer, "optim.", tensors, meta["optimizer"])
+        self.memory.load_arrays({k: v.numpy() for k, v in ckpt.unprefixed("memory.", tensors).items()})
+        torch.set_rng_state(tensors["torch_rng"])
+        self.rng = ckpt.rng_from_json(meta["rng"])
+        self.episode, self.stage, self.best = meta["episode"], meta["stage"], meta["best_validation"]
+        self.elapsed_s, self.il_summary = meta.get("elapsed_s", 0.0), meta.get("il_summary")

@@ -1,0 +1,174 @@
+"""Checkpoints as safetensors files: tensors plus JSON metadata, written atomically.
+
+Loading never unpickles anything. A checkpoint holds named tensors (network
+weights, optimiser buffers, replay memory, RNG states) and one JSON document
+(format tag, kind, counters, config as TOML, numpy RNG state, provenance).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from safetensors import safe_open
+from safetensors.torch import save_file
+
+from crowdplan.errors import CrowdplanError
+
+FORMAT = "crowdplan-checkpoint"
+VERSION = 1
+WEIGHTS_DIR = Path(__file__).resolve().parent.parent / "weights"
+
+
+class CheckpointError(CrowdplanError):
+    """A checkpoint is missing, corrupt, foreign or of the wrong kind."""
+
+
+def save_checkpoint(path: str | Path, tensors: dict[str, torch.Tensor], meta: dict[str, Any]) -> None:
+    """Write atomically: a temporary file in the same folder, then ``os.replace``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    header = {"format": FORMAT, "version": str(VERSION), "json": json.dumps(meta)}
+    clean = {k: v.detach().contiguous().cpu() for k, v in tensors.items()}
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        save_file(clean, tmp, metadata=header)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def load_checkpoint(path: str | Path, kind: str | None = None) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
+    """Read a checkpoint; raise a one-line :class:`CheckpointError` for anything wrong with it."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"checkpoint {str(path)!r} does not exist")
+    try:
+        with safe_open(str(path), framework="pt") as fh:
+            header = fh.metadata() or {}
+            tensors = {k: fh.get_tensor(k) for k in fh.keys()}
+    except Exception as err:  # safetensors raises several types for damaged files
+        raise CheckpointError(
+            f"checkpoint {str(path)!r} is corrupt or not a safetensors file ({type(err).__name__})"
+        ) from None
+    if header.get("format") != FORMAT:
+        raise CheckpointError(f"{str(path)!r} is not a crowdplan checkpoint (no '{FORMAT}' tag)")
+    if int(header.get("version", -1)) > VERSION:
+        raise CheckpointError(f"{str(path)!r} was written by a newer crowdplan (format {header['version']}); upgrade")
+    try:
+        meta = json.loads(header["json"])
+    except (KeyError, json.JSONDecodeError):
+        raise CheckpointError(f"checkpoint {str(path)!r} has damaged metadata") from None
+    if kind is not None and meta.get("kind") != kind:
+        raise CheckpointError(f"{str(path)!r} holds a {meta.get('kind')!r} model, not a {kind!r} model")
+    return tensors, meta
+
+
+def prefixed(prefix: str, state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    return {f"{prefix}{k}": v for k, v in state.items()}
+
+
+def unprefixed(prefix: str, tensors: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    return {k[len(prefix) :]: v for k, v in tensors.items() if k.startswith(prefix)}
+
+
+def optimizer_to_tensors(opt: torch.optim.Optimizer, prefix: str) -> tuple[dict[str, torch.Tensor], dict]:
+    """Split an optimiser state into tensors and a JSON-able remainder."""
+    sd = opt.state_dict()
+    tensors, plain = {}, {"param_groups": sd["param_groups"], "state": {}}
+    for idx, st in sd["state"].items():
+        plain["state"][str(idx)] = {}
+        for key, val in st.items():
+            if torch.is_tensor(val):
+                tensors[f"{prefix}{idx}.{key}"] = val
+            else:
+                plain["state"][str(idx)][key] = val
+    return tensors, plain
+
+
+def optimizer_from_tensors(opt: torch.optim.Optimizer, prefix: str, tensors: dict, plain: dict) -> None:
+    state: dict[int, dict] = {int(i): dict(v) for i, v in plain["state"].items()}
+    for name, val in unprefixed(prefix, tensors).items():
+        idx, key = name.split(".", 1)
+        state.setdefault(int(idx), {})[key] = val
+    opt.load_state_dict({"state": state, "param_groups": plain["param_groups"]})
+
+
+def rng_to_json(rng: np.random.Generator) -> dict:
+    return rng.bit_generator.state
+
+
+def rng_from_json(state: dict) -> np.random.Generator:
+    bg = getattr(np.random, state["bit_generator"])()
+    bg.state = state
+    return np.random.Generator(bg)
+
+
+def resolve_model_path(name: str, model: str | Path | None) -> Path:
+    """The checkpoint file for a policy: shipped weights, a run folder's best, or a file."""
+    if model is None:
+        path = WEIGHTS_DIR / f"{name}.safetensors"
+        if not path.is_file():
+            raise CheckpointError(
+                f"no shipped {name} weights in the package; "
+                f"train with `crowdplan train {name}` and pass --model RUN_DIR"
+            )
+        return path
+    p = Path(model)
+    if p.is_dir():
+        for cand in (
+            p / "model.safetensors",
+            p / "checkpoints" / "best.safetensors",
+            p / "checkpoints" / "last.safetensors",
+        ):
+            if cand.is_file():
+                return cand
+        raise CheckpointError(f"run folder {str(p)!r} holds no checkpoint (checkpoints/best.safetensors)")
+    return p
+
+
+def load_policy(name: str, model: str | Path | None = None, mode: str = "greedy"):
+    """Rebuild a trained DVL or A2CMP policy from a checkpoint (weights only)."""
+    from crowdplan.config import ConfigError
+    from crowdplan.config.loader import config_from_dict
+
+    path = resolve_model_path(name, model)
+    tensors, meta = load_checkpoint(path, kind=name)
+    try:
+        import tomllib
+
+        cfg = config_from_dict(tomllib.loads(meta["config_toml"]))
+    except (KeyError, ConfigError, ValueError) as err:
+        raise CheckpointError(f"checkpoint {str(path)!r} carries an unusable config: {err}") from None
+    from crowdplan.envs.actions import ActionSet
+
+    actions = ActionSet(cfg.actions)
+    try:
+        if name == "dvl":
+            from crowdplan.policies.dvl import DVLPolicy
+            from crowdplan.policies.mlp import MLP
+
+            mlp = MLP(meta["input_dim"], tuple(meta["hidden_sizes"]), np.random.default_rng(0))
+            mlp.load_state_dict({k: v.numpy() for k, v in unprefixed("model.", tensors).items()})
+            policy = DVLPolicy(mlp, actions, cfg.reward, cfg.sim)
+        else:
+            from crowdplan.policies.a2cmp import A2CMPPolicy
+            from crowdplan.policies.networks import ActorCritic
+
+            net = ActorCritic(meta["input_dim"], actions.n, tuple(meta["hidden_sizes"]))
+            net.load_state_dict(unprefixed("model.", tensors))
+            policy = A2CMPPolicy(net.eval(), actions, cfg.a2cmp.frame, mode=mode)
+    except (KeyError, RuntimeError) as err:
+        raise CheckpointError(
+            f"checkpoint {str(path)!r} does not match the {name} network: {str(err).splitlines()[0]}"
+        ) from None
+    policy.trained_humans = cfg.sim.n_humans
+    policy.checkpoint_meta = meta
+    return policy

@@ -1,0 +1,86 @@
+"""Pieces both trainers share: transitions from records, metrics rows, validation, seeding, progress."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from crowdplan.config import Config
+from crowdplan.envs.rewards import step_discount
+from crowdplan.evaluation.metrics import discounted_return, summarize
+from crowdplan.policies.base import Policy
+from crowdplan.rollout import EpisodeRecord, cases_for, run_episodes
+from crowdplan.types import R_VPREF, Outcome
+
+# Training case streams: Case("train", i, seed * 16 + STREAM) keeps every stage's episodes disjoint.
+STREAMS = {"orca_demos": 1, "dvl_rl": 2, "dvl_demos": 3, "a2cmp_rl": 4, "a2cmp_noil_rl": 5, "validation": 0}
+
+
+def stream_seed(seed: int, stream: str) -> int:
+    return seed * 16 + STREAMS[stream]
+
+
+def setup_threads(seed: int) -> None:
+    """Small networks run fastest single-threaded (BLAS threads only add contention); seed torch's init."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+    torch.set_num_threads(1)
+    torch.manual_seed(seed)
+
+
+def qualified(rec: EpisodeRecord) -> bool:
+    """Episodes that end at the goal or in a collision (§III.B); timeouts are discarded."""
+    return rec.outcome in (Outcome.SUCCESS, Outcome.COLLISION)
+
+
+def transitions(rec: EpisodeRecord, encode: Callable, cfg: Config) -> dict[str, np.ndarray]:
+    """(s, a, r, s', done, discount) arrays of one episode under a state encoding."""
+    t = rec.steps
+    done = np.zeros(t, dtype=np.float32)
+    if rec.outcome in (Outcome.SUCCESS, Outcome.COLLISION):
+        done[-1] = 1.0
+    disc = step_discount(cfg.reward, rec.time_step_s, rec.robot[:-1, R_VPREF]).astype(np.float32)
+    return {
+        "state": encode(rec.robot[:-1], rec.humans[:-1]).astype(np.float32),
+        "next_state": encode(rec.robot[1:], rec.humans[1:]).astype(np.float32),
+        "action": rec.action_index.astype(np.int64),
+        "reward": rec.rewards.astype(np.float32),
+        "done": done,
+        "discount": disc,
+    }
+
+
+def episode_metrics(rec: EpisodeRecord, episode: int, cfg: Config, **extra) -> dict:
+    """One metrics.jsonl row (the Figure 4 data)."""
+    row = {
+        "episode": episode,
+        "reward": float(rec.rewards.sum()),
+        "return": discounted_return(rec, cfg.reward),
+        "outcome": rec.outcome.name.lower(),
+        "time_s": rec.time_s,
+    }
+    row.update(extra)
+    return row
+
+
+def validate(cfg: Config, policy: Policy, n_cases: int) -> dict:
+    """Greedy episodes on validation cases 0..n-1 (disjoint from test and training cases)."""
+    recs = run_episodes(cfg, policy, cases_for("val", n_cases), np.random.default_rng(0), batch_size=min(n_cases, 25))
+    s = summarize(recs, cfg.reward, cfg.sim.discomfort_dist_m)
+    return {k: s[k] for k in ("success_rate", "collision_rate", "timeout_rate", "nav_time_s", "mean_return")}
+
+
+def better(new: dict, old: dict | None) -> bool:
+    """Validation ordering for keeping the best model: success rate, then mean return."""
+    if old is None:
+        return True
+    return (new["success_rate"], new["mean_return"]) > (old["success_rate"], old["mean_return"])
+
+
+def progress_bar(total: int, initial: int, desc: str, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, desc=desc, unit="ep", disable=not enabled, dynamic_ncols=True)

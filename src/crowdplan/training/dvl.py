@@ -1,0 +1,234 @@
+"""Deep V-learning, Algorithm 1, with CrowdNav's CADRL schedule.
+
+Phases: ORCA demonstrations -> imitation (value regression on discounted
+returns) -> RL episodes with epsilon-greedy lookahead, TD targets from a target
+network computed when a minibatch is sampled (Algorithm 1 line 10), several
+minibatches per episode, target sync every K episodes, validation and
+checkpoints. Only episodes that end at the goal or in a collision are stored,
+as in CrowdNav.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from crowdplan.config import Config
+from crowdplan.config.loader import to_toml
+from crowdplan.envs.actions import ActionSet
+from crowdplan.policies.dvl import DVLPolicy
+from crowdplan.policies.exploration import EpsilonGreedy
+from crowdplan.policies.features import value_features, value_input_dim
+from crowdplan.policies.mlp import MLP
+from crowdplan.policies.orca import OrcaPolicy
+from crowdplan.rollout import Case, run_episodes
+from crowdplan.training import checkpoint as ckpt
+from crowdplan.training.common import (
+    better,
+    episode_metrics,
+    progress_bar,
+    qualified,
+    setup_threads,
+    stream_seed,
+    transitions,
+    validate,
+)
+from crowdplan.training.imitation import collect_demonstrations, imitate_value
+from crowdplan.training.losses import td_targets
+from crowdplan.training.memory import ReplayMemory
+from crowdplan.training.runs import MetricsWriter, prepare_run_dir, read_jsonl
+
+
+def epsilon_at(episode: int, start: float, end: float, decay_episodes: int) -> float:
+    """Linear decay from start to end over the first ``decay_episodes`` episodes (0-based episode)."""
+    if decay_episodes <= 0 or episode >= decay_episodes:
+        return end
+    return start + (end - start) * episode / decay_episodes
+
+
+class DVLTrainer:
+    """Algorithm 1. Build with a config and a run folder, then call :meth:`train`."""
+
+    def __init__(
+        self, cfg: Config, run_dir: str | Path, resume: bool = False, overwrite: bool = False, progress: bool = True
+    ) -> None:
+        self.cfg, self.dc = cfg, cfg.dvl
+        self.run_dir = prepare_run_dir(run_dir, cfg, "dvl", resume, overwrite)
+        self.progress = progress
+        setup_threads(cfg.seed)
+        self.actions = ActionSet(cfg.actions)
+        d = value_input_dim(cfg.sim.n_humans)
+        self.model = MLP(d, self.dc.hidden_sizes, np.random.default_rng(np.random.SeedSequence([cfg.seed, 12])))
+        self.target = MLP(d, self.dc.hidden_sizes, np.random.default_rng(0))
+        self.target.copy_from(self.model)
+        self.memory = ReplayMemory(
+            self.dc.memory_capacity,
+            {
+                "state": ((d,), "float32"),
+                "next_state": ((d,), "float32"),
+                "action": ((), "int64"),
+                "reward": ((), "float32"),
+                "done": ((), "float32"),
+                "discount": ((), "float32"),
+            },
+        )
+        self.rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 11]))
+        self.stage, self.episode, self.best = "il", 0, None
+        self.elapsed_s = 0.0
+        if resume and (self.run_dir / "checkpoints" / "last.safetensors").is_file():
+            self._load(self.run_dir / "checkpoints" / "last.safetensors")
+
+    # -- policy views ------------------------------------------------------------------------
+    def policy(self) -> DVLPolicy:
+        return DVLPolicy(self.model, self.actions, self.cfg.reward, self.cfg.sim)
+
+    def _encode(self, robot, humans):
+        return value_features(robot, humans)
+
+    # -- phases ------------------------------------------------------------------------------
+    def imitation(self) -> None:
+        """Algorithm 1 line 1 and 3: V from ORCA demonstrations; E <- D."""
+        cfg = self.cfg
+        demo_orca = OrcaPolicy(
+            type(cfg.orca)(**{**cfg.orca.__dict__, "robot_safety_space_m": self.dc.il_safety_space_m})
+        )
+        bar = progress_bar(self.dc.il_episodes, 0, "dvl demonstrations (ORCA)", self.progress)
+        recs = collect_demonstrations(
+            cfg, demo_orca, self.dc.il_episodes, stream_seed(cfg.seed, "orca_demos"), self.rng, bar=bar
+        )
+        bar.close()
+        if not recs:
+            raise RuntimeError("the ORCA demonstrator produced no qualified episode")
+        from crowdplan.training.imitation import demonstration_arrays
+
+        data = demonstration_arrays(recs, self._encode, cfg)
+        losses = imitate_value(
+            self.model, data, self.dc.il_epochs, self.dc.il_lr, self.dc.momentum, self.dc.batch_size, self.rng
+        )
+        for r in recs:
+            self.memory.push(**transitions(r, self._encode, cfg))
+        self.target.copy_from(self.model)
+        self.il_summary = {
+            "demonstrations": len(recs),
+            "samples": len(data["state"]),
+            "final_mse": losses[-1] if losses else None,
+        }
+        self.stage = "rl"
+        self._save("last")
+
+    def optimise(self, n_batches: int) -> float:
+        """Minibatch TD regression toward r + gamma V_target(s') (Algorithm 1 lines 9-11)."""
+        if len(self.memory) == 0:
+            return float("nan")
+        total = 0.0
+        for _ in range(n_batches):
+            b = self.memory.sample(self.rng, self.dc.batch_size)
+            y = td_targets(b["reward"], self.target(b["next_state"]), b["done"], b["discount"])
+            total += self.model.sgd_mse_step(b["state"], y, self.dc.rl_lr, self.dc.momentum)
+        return total / max(n_batches, 1)
+
+    def train(self) -> Path:
+        """Run (or finish) every phase; returns the path of the best checkpoint."""
+        t0 = time.perf_counter() - self.elapsed_s
+        if self.stage == "il":
+            self.imitation()
+        metrics = MetricsWriter(self.run_dir / "metrics.jsonl", keep_until_episode=self.episode)
+        val_log = MetricsWriter(self.run_dir / "validation.jsonl", keep_until_episode=self.episode)
+        dc, cfg = self.dc, self.cfg
+        bar = progress_bar(dc.rl_episodes, self.episode, "dvl reinforcement learning", self.progress)
+        seed = stream_seed(cfg.seed, "dvl_rl")
+        try:
+            while self.episode < dc.rl_episodes:
+                k = min(dc.parallel_episodes, dc.rl_episodes - self.episode)
+                eps = epsilon_at(self.episode, dc.epsilon_start, dc.epsilon_end, dc.epsilon_decay_episodes)
+                explorer = EpsilonGreedy(self.policy(), self.actions, eps)
+                recs = run_episodes(
+                    cfg, explorer, [Case("train", self.episode + j, seed) for j in range(k)], self.rng, batch_size=k
+                )
+                for rec in recs:
+                    if qualified(rec):
+                        self.memory.push(**transitions(rec, self._encode, cfg))
+                    loss = self.optimise(dc.batches_per_episode)
+                    self.episode += 1
+                    metrics.write(
+                        episode_metrics(rec, self.episode, cfg, **{"train/epsilon": eps, "losses/value": loss})
+                    )
+                    bar.update(1)
+                    self._periodic(metrics, val_log)
+        finally:
+            bar.close()
+            self.elapsed_s = time.perf_counter() - t0
+            metrics.close()
+            val_log.close()
+        self.stage = "done"
+        self._save("last")
+        best = self.run_dir / "checkpoints" / "best.safetensors"
+        if not best.is_file():
+            self._save("best")
+        return best
+
+    def _periodic(self, metrics: MetricsWriter, val_log: MetricsWriter) -> None:
+        dc = self.dc
+        if self.episode % dc.target_update_episodes == 0:
+            self.target.copy_from(self.model)
+        if dc.validation_cases and self.episode % dc.validation_every == 0:
+            summary = validate(self.cfg, self.policy(), dc.validation_cases)
+            val_log.write({"episode": self.episode, **summary})
+            val_log.flush()
+            if better(summary, self.best):
+                self.best = summary
+                self._save("best")
+        if self.episode % dc.checkpoint_every == 0:
+            metrics.flush()
+            val_log.flush()
+            self._save("last")
+
+    # -- checkpoints -------------------------------------------------------------------------
+    def _save(self, which: str) -> None:
+        def t(arrays: dict, prefix: str) -> dict:
+            return {f"{prefix}{k}": torch.from_numpy(np.ascontiguousarray(v)) for k, v in arrays.items()}
+
+        tensors = t(self.model.state_dict(), "model.")
+        meta = {
+            "kind": "dvl",
+            "input_dim": self.model.input_dim,
+            "hidden_sizes": list(self.model.hidden_sizes),
+            "config_toml": to_toml(self.cfg),
+            "episode": self.episode,
+            "stage": self.stage,
+            "best_validation": self.best,
+            "seed": self.cfg.seed,
+        }
+        if which == "last":
+            tensors.update(t(self.target.state_dict(), "target."))
+            tensors.update(t(self.model.optimizer_state(), "optim."))
+            tensors.update(t(self.memory.state_arrays(), "memory."))
+            meta.update(
+                {
+                    "rng": ckpt.rng_to_json(self.rng),
+                    "elapsed_s": self.elapsed_s,
+                    "il_summary": getattr(self, "il_summary", None),
+                }
+            )
+        ckpt.save_checkpoint(self.run_dir / "checkpoints" / f"{which}.safetensors", tensors, meta)
+
+    def _load(self, path: Path) -> None:
+        tensors, meta = ckpt.load_checkpoint(path, kind="dvl")
+
+        def a(prefix: str) -> dict:
+            return {k: v.numpy() for k, v in ckpt.unprefixed(prefix, tensors).items()}
+
+        self.model.load_state_dict(a("model."), a("optim."))
+        self.target.load_state_dict(a("target."))
+        self.memory.load_arrays(a("memory."))
+        self.rng = ckpt.rng_from_json(meta["rng"])
+        self.episode, self.stage, self.best = meta["episode"], meta["stage"], meta["best_validation"]
+        self.elapsed_s = meta.get("elapsed_s", 0.0)
+        self.il_summary = meta.get("il_summary")
+
+
+def validation_history(run_dir: str | Path) -> list[dict]:
+    return read_jsonl(Path(run_dir) / "validation.jsonl")

@@ -1,0 +1,200 @@
+"""The whole paper, end to end: ORCA demos -> DVL -> DVL demos -> A2CMP (+ ablation) -> evaluation -> report.
+
+Every stage writes into one folder and records its status in ``pipeline.json``,
+so a killed run continues where it stopped (``resume=True``): finished stages
+are skipped and a half-trained network resumes from its last checkpoint.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from crowdplan.config import Config, save_config
+from crowdplan.errors import CrowdplanError
+from crowdplan.training.checkpoint import CheckpointError, load_checkpoint
+
+STAGES = ("dvl", "a2cmp", "a2cmp_noil", "evaluate", "figures", "report")
+EVAL_POLICIES = ("orca", "dvl", "a2cmp", "a2cmp_noil", "a2cmp_sampled")
+
+
+def run_status(run_dir: Path) -> str:
+    """``missing``, ``partial`` (resumable) or ``done`` for a training-run folder."""
+    last = run_dir / "checkpoints" / "last.safetensors"
+    if not last.is_file():
+        return "missing" if not (run_dir / "run.json").is_file() else "partial"
+    try:
+        _, meta = load_checkpoint(last)
+    except CheckpointError:
+        return "partial"
+    return "done" if meta.get("stage") == "done" else "partial"
+
+
+class Pipeline:
+    """``crowdplan reproduce`` as a library object."""
+
+    def __init__(
+        self,
+        cfg: Config,
+        out: str | Path,
+        resume: bool = False,
+        overwrite: bool = False,
+        episodes: int = 500,
+        progress: bool = True,
+    ) -> None:
+        self.cfg = cfg
+        self.out = Path(out)
+        self.episodes = episodes
+        self.progress = progress
+        state_file = self.out / "pipeline.json"
+        if self.out.exists() and any(self.out.iterdir()):
+            if resume:
+                if not state_file.is_file():
+                    raise CrowdplanError(
+                        f"cannot resume {str(self.out)!r}: it is not a reproduce folder (no pipeline.json)"
+                    )
+            elif overwrite:
+                import shutil
+
+                shutil.rmtree(self.out)
+            else:
+                raise CrowdplanError(
+                    f"folder {str(self.out)!r} already exists; "
+                    "pass --resume to continue it or --overwrite to start again"
+                )
+        self.out.mkdir(parents=True, exist_ok=True)
+        if state_file.is_file() and resume:
+            self.state = json.loads(state_file.read_text())
+            from crowdplan.config import load_config
+
+            self.cfg = load_config(self.out / "config.toml")
+        else:
+            self.state = {"seed": cfg.seed, "episodes": episodes, "stages": {}, "seconds": {}}
+            save_config(cfg, self.out / "config.toml")
+            self._write_state()
+
+    def _write_state(self) -> None:
+        tmp = self.out / "pipeline.json.tmp"
+        tmp.write_text(json.dumps(self.state, indent=2) + "\n")
+        tmp.replace(self.out / "pipeline.json")
+
+    def _say(self, msg: str) -> None:
+        if self.progress:
+            print(f"[reproduce] {msg}", flush=True)
+
+    def run(self) -> Path:
+        """Run every unfinished stage; returns the report path."""
+        t_all = time.perf_counter()
+        for stage in STAGES:
+            if self.state["stages"].get(stage) == "done":
+                self._say(f"{stage}: done already")
+                continue
+            self._say(f"{stage}: running")
+            t0 = time.perf_counter()
+            getattr(self, f"_stage_{stage}")()
+            self.state["stages"][stage] = "done"
+            self.state["seconds"][stage] = self.state["seconds"].get(stage, 0.0) + time.perf_counter() - t0
+            self._write_state()
+        self.state["seconds"]["total_this_call"] = time.perf_counter() - t_all
+        self._write_state()
+        return self.out / "report.html"
+
+    # -- training stages -----------------------------------------------------------------------
+    def _train(self, algo: str, run_dir: Path, cfg: Config, teacher: Path | None = None) -> None:
+        from crowdplan.cli.train import train
+
+        status = run_status(run_dir)
+        if status == "done":
+            return
+        train(
+            algo,
+            cfg,
+            run_dir,
+            resume=status == "partial",
+            overwrite=False,
+            teacher=str(teacher) if teacher else None,
+            progress=self.progress,
+        )
+
+    def _stage_dvl(self) -> None:
+        self._train("dvl", self.out / "dvl", self.cfg)
+
+    def _stage_a2cmp(self) -> None:
+        self._train("a2cmp", self.out / "a2cmp", self.cfg, teacher=self.out / "dvl")
+
+    def _stage_a2cmp_noil(self) -> None:
+        cfg = replace(self.cfg, a2cmp=replace(self.cfg.a2cmp, imitation=False))
+        self._train("a2cmp", self.out / "a2cmp_noil", cfg)
+
+    # -- evaluation and figures ------------------------------------------------------------------
+    def _policy(self, name: str):
+        from crowdplan.policies.registry import make_policy
+
+        if name == "orca":
+            return make_policy("orca", self.cfg)
+        model = {"dvl": "dvl", "a2cmp": "a2cmp", "a2cmp_noil": "a2cmp_noil", "a2cmp_sampled": "a2cmp"}[name]
+        kind = "dvl" if name == "dvl" else "a2cmp"
+        policy = make_policy(kind, self.cfg, self.out / model, mode="sample" if name == "a2cmp_sampled" else "greedy")
+        policy.name = name
+        return policy
+
+    def _stage_evaluate(self) -> None:
+        from crowdplan.evaluation.metrics import summarize
+        from crowdplan.evaluation.runner import evaluate
+        from crowdplan.evaluation.table import table3
+        from crowdplan.records import save_records
+
+        ev = self.out / "eval"
+        ev.mkdir(exist_ok=True)
+        full, first100 = {}, {}
+        for name in EVAL_POLICIES:
+            result = evaluate(self.cfg, self._policy(name), self.episodes, "test", progress=self.progress)
+            full[name] = result.summary
+            head = result.records[:100]
+            first100[name] = {
+                **summarize(head, self.cfg.reward, self.cfg.sim.discomfort_dist_m),
+                "decision_time_ms": result.summary["decision_time_ms"],
+            }
+            save_records(head, ev / f"records_{name}.npz", self.cfg)
+        (ev / "summary.json").write_text(json.dumps(full, indent=2) + "\n")
+        (ev / "summary_100.json").write_text(json.dumps(first100, indent=2) + "\n")
+        text = (
+            f"## Test protocol, {self.episodes} cases\n\n{table3(full, markdown=True)}\n\n"
+            f"## First 100 test cases (the paper's count)\n\n{table3(first100, markdown=True)}\n"
+        )
+        (ev / "table3.md").write_text(text)
+        self._say("\n" + table3(full))
+
+    def _stage_figures(self) -> None:
+        from crowdplan.records import load_records
+        from crowdplan.visualization.curves import plot_training_curves
+        from crowdplan.visualization.trajectories import trajectory_grid
+
+        figs = self.out / "figures"
+        figs.mkdir(exist_ok=True)
+        runs = [self.out / r for r in ("dvl", "a2cmp_noil", "a2cmp")]
+        summary = plot_training_curves(runs, figs / "figure4_training_curves.png")
+        (figs / "convergence.json").write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
+        recs, _ = load_records(self.out / "eval" / "records_a2cmp.npz")
+        trajectory_grid(recs[:4], figs / "figure5_a2cmp_trajectories.png")
+
+    def _stage_report(self) -> None:
+        from crowdplan.visualization.report import write_report
+
+        write_report(self.out, self.out / "report.html", progress=self.progress)
+
+
+def _jsonable(obj):
+    import dataclasses
+
+    if dataclasses.is_dataclass(obj):
+        return _jsonable(dataclasses.asdict(obj))
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if hasattr(obj, "tolist"):
+        return obj.tolist()
+    return obj

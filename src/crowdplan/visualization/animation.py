@@ -1,0 +1,267 @@
+"""GIF and MP4 animations of a recorded episode.
+
+Each frame shows the agents as circles with their true radii, velocity arrows
+(the displacement over ``arrow_s`` seconds at the current velocity), goals,
+trails, the time and, at the end, the outcome. When the policy recorded them,
+the frame also shows
+
+* ``action_probs`` or ``action_values`` (T, 81): a polar heat map of the action
+  set (ring = speed, angle = heading in the world frame, centre disc = stop),
+  with the action taken circled;
+* ``attention`` (T, N): each human's weight written beside it, and its opacity
+  scaled by the weight.
+
+Frames are rendered by Agg and written with imageio. MP4 needs an ffmpeg
+executable, looked up at run time through the ``imageio-ffmpeg`` wheel (which
+also honours ``IMAGEIO_FFMPEG_EXE``); without one the animation is written as a
+GIF beside the requested path and a message says so. No tool path is hard-coded.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+from crowdplan.envs.actions import ActionSet
+from crowdplan.errors import CrowdplanError
+from crowdplan.rollout import EpisodeRecord
+from crowdplan.types import H_PX, H_PY, H_RADIUS, H_VX, H_VY, R_GX, R_GY, R_PX, R_PY, R_RADIUS, R_VX, R_VY
+from crowdplan.visualization.common import (
+    GOAL_COLOR,
+    OUTCOME_COLORS,
+    ROBOT_COLOR,
+    ROBOT_EDGE,
+    collision_point,
+    figure_rgb,
+    human_color,
+    new_figure,
+    style_world_axes,
+    world_bounds,
+)
+
+OVERLAY_KEYS = ("action_probs", "action_values")
+
+
+def pick_overlay(record: EpisodeRecord, overlay: str | None, actions: ActionSet) -> str | None:
+    """The extras key to draw as the action heat map: ``"auto"`` takes probabilities, then values, if present."""
+    if overlay in (None, "none"):
+        return None
+    keys = OVERLAY_KEYS if overlay == "auto" else (overlay,)
+    for key in keys:
+        value = record.extras.get(key)
+        if value is not None and value.ndim == 2 and value.shape[1] == actions.n and len(value) == record.steps:
+            return key
+        if value is not None and overlay != "auto":
+            raise CrowdplanError(f"extras[{key!r}] has shape {value.shape}; "
+                                 f"the overlay needs ({record.steps}, {actions.n})")
+    if overlay != "auto":
+        raise CrowdplanError(f"the record has no extras[{overlay!r}]; it has {sorted(record.extras) or 'no extras'}")
+    return None
+
+
+def _ring_edges(values: np.ndarray) -> np.ndarray:
+    """Cell edges centred on each speed (the first cell starts halfway to zero, leaving a disc for "stop")."""
+    last = values[-1] + ((values[-1] - values[-2]) / 2 if len(values) > 1 else values[-1] / 2)
+    return np.concatenate([[values[0] / 2], (values[:-1] + values[1:]) / 2, [last]])
+
+
+class _Frames:
+    """One figure whose artists are updated per step (much faster than redrawing from scratch)."""
+
+    def __init__(self, record: EpisodeRecord, *, size_in: float, dpi: int, overlay: str | None, actions: ActionSet,
+                 trail_steps: int | None, arrow_s: float, title: str | None) -> None:
+        from matplotlib.collections import EllipseCollection
+
+        self.rec, self.overlay, self.actions = record, overlay, actions
+        self.trail_steps, self.arrow_s = trail_steps, arrow_s
+        n = record.humans.shape[1]
+        width = size_in * (1.62 if overlay else 1.0)
+        self.fig = new_figure(width, size_in, dpi)
+        right = 1 / 1.62 if overlay else 1.0
+        self.ax = self.fig.add_axes((0.12 * right, 0.1, 0.85 * right, 0.83))
+        style_world_axes(self.ax, world_bounds([record]), title)
+        self.colors = [ROBOT_COLOR] + [human_color(i) for i in range(n)]
+        edges = [ROBOT_EDGE] + [human_color(i) for i in range(n)]
+        for i in range(n):
+            self.ax.plot(*record.human_goals[i], marker="+", markersize=8, color=human_color(i), alpha=0.8)
+        self.ax.plot(*record.robot[0, [R_GX, R_GY]], marker="*", markersize=14, color=GOAL_COLOR,
+                     markeredgecolor="black", markeredgewidth=0.5, linestyle="none", zorder=5)
+        self.trails = [self.ax.plot([], [], color=e, linewidth=1.0, alpha=0.6)[0] for e in edges]
+        radii = np.concatenate([record.robot[:1, R_RADIUS], record.humans[0, :, H_RADIUS]])
+        self.circles = EllipseCollection(2 * radii, 2 * radii, np.zeros_like(radii), units="xy",
+                                         offsets=np.zeros((n + 1, 2)), offset_transform=self.ax.transData,
+                                         edgecolors=edges, linewidths=1.0, zorder=3)
+        self.ax.add_collection(self.circles)
+        self.arrows = self.ax.quiver(np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1),
+                                     angles="xy", scale_units="xy", scale=1.0, width=0.004, color="black", zorder=4)
+        self.labels = [self.ax.text(0, 0, "", fontsize=7, ha="center", va="bottom", zorder=5) for _ in range(n)]
+        self.clock = self.ax.text(0.02, 0.97, "", transform=self.ax.transAxes, va="top", fontsize=9,
+                                  bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"})
+        self.result = self.ax.text(0.98, 0.97, "", transform=self.ax.transAxes, ha="right", va="top", fontsize=11,
+                                   fontweight="bold", zorder=6,
+                                   bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "none"})
+        self.hit = self.ax.plot([], [], marker="X", markersize=12, color="red", markeredgecolor="black",
+                                markeredgewidth=0.6, linestyle="none", zorder=7)[0]
+        if overlay:
+            self._init_overlay(right)
+
+    def _init_overlay(self, left: float) -> None:
+        a = self.actions
+        self.pax = self.fig.add_axes((left + 0.05, 0.2, 0.28, 0.58), projection="polar")
+        dth = 2 * np.pi / len(a.headings)
+        theta = np.concatenate([a.headings - dth / 2, [a.headings[-1] + dth / 2]])
+        r = _ring_edges(a.speed_fractions)
+        shape = (len(a.speed_fractions), len(a.headings))
+        self.mesh = self.pax.pcolormesh(theta, r, np.zeros(shape), cmap="viridis", shading="flat")
+        # The stop disc is one value drawn as 32 sectors: a single 2*pi cell degenerates and is not filled.
+        self.stop = self.pax.pcolormesh(np.linspace(0, 2 * np.pi, 33), [0, r[0]], np.zeros((1, 32)), cmap="viridis",
+                                        shading="flat")
+        self.chosen = self.pax.plot([], [], marker="o", markersize=9, markerfacecolor="none",
+                                    markeredgecolor="red", markeredgewidth=2, linestyle="none")[0]
+        self.pax.set_ylim(0, r[-1])
+        self.pax.set_yticks(a.speed_fractions)
+        self.pax.set_yticklabels([])
+        self.pax.tick_params(labelsize=6)
+        self.ptitle = self.fig.text(left + 0.19, 0.9, "", ha="center", fontsize=8)
+        self.fig.text(left + 0.19, 0.06, "ring: speed / v_pref; angle: heading\ncentre: stop; red: action taken",
+                      ha="center", fontsize=6.5, color="dimgray")
+
+    def render(self, k: int) -> np.ndarray:
+        rec = self.rec
+        d = min(k, rec.steps - 1)  # the decision taken in state k (the last state has none; show the last)
+        pos = np.concatenate([rec.robot[k : k + 1, [R_PX, R_PY]], rec.humans[k][:, [H_PX, H_PY]]])
+        vel = np.concatenate([rec.robot[k : k + 1, [R_VX, R_VY]], rec.humans[k][:, [H_VX, H_VY]]])
+        alpha = np.full(len(pos), 0.75)
+        att = rec.extras.get("attention")
+        if att is not None and rec.steps and att.shape[-1] == len(pos) - 1:
+            w = np.asarray(att[d], dtype=float)
+            alpha[1:] = 0.15 + 0.8 * w / max(float(w.max()), 1e-12)
+            for i, label in enumerate(self.labels):
+                label.set_text(f"{w[i]:.2f}")
+                label.set_position((pos[i + 1, 0], pos[i + 1, 1] + rec.humans[k, i, H_RADIUS] + 0.05))
+        from matplotlib.colors import to_rgba
+
+        self.circles.set_offsets(pos)
+        self.circles.set_facecolors([to_rgba(c, a) for c, a in zip(self.colors, alpha, strict=True)])
+        self.arrows.set_offsets(pos)
+        self.arrows.set_UVC(vel[:, 0] * self.arrow_s, vel[:, 1] * self.arrow_s)
+        lo = 0 if self.trail_steps is None else max(0, k - self.trail_steps)
+        paths = [rec.robot[lo : k + 1][:, [R_PX, R_PY]]] + [rec.humans[lo : k + 1, i][:, [H_PX, H_PY]]
+                                                            for i in range(rec.humans.shape[1])]
+        for line, xy in zip(self.trails, paths, strict=True):
+            line.set_data(xy[:, 0], xy[:, 1])
+        self.clock.set_text(f"t = {k * rec.time_step_s:5.2f} s")
+        last = k == rec.robot.shape[0] - 1
+        self.result.set_text(f"{rec.outcome.name.lower()} at {rec.time_s:.2f} s" if last else "")
+        self.result.set_color(OUTCOME_COLORS.get(rec.outcome, "black"))
+        hit = collision_point(rec) if last else None
+        self.hit.set_data(*(([hit[0]], [hit[1]]) if hit is not None else ([], [])))
+        if self.overlay and rec.steps:
+            self._render_overlay(d)
+        return figure_rgb(self.fig)
+
+    def _render_overlay(self, d: int) -> None:
+        a, v = self.actions, np.asarray(self.rec.extras[self.overlay][d], dtype=float)
+        lo, hi = (0.0, float(v.max())) if self.overlay == "action_probs" else (float(v.min()), float(v.max()))
+        hi = hi if hi > lo else lo + 1e-9
+        self.mesh.set_array(v[1:].reshape(len(a.headings), len(a.speed_fractions)).T.ravel())
+        self.stop.set_array(np.full(32, v[0]))
+        for m in (self.mesh, self.stop):
+            m.set_clim(lo, hi)
+        idx = int(self.rec.action_index[d])
+        if idx > 0:
+            h, s = divmod(idx - 1, len(a.speed_fractions))
+            self.chosen.set_data([a.headings[h]], [a.speed_fractions[s]])
+        else:
+            self.chosen.set_data([0.0] if idx == 0 else [], [0.0] if idx == 0 else [])
+        name = "probability" if self.overlay == "action_probs" else "value"
+        self.ptitle.set_text(f"action {name}: {lo:.3g} .. {hi:.3g}")
+
+
+def frame_steps(record: EpisodeRecord, stride: int = 1, max_frames: int | None = None) -> list[int]:
+    """State indices to draw: every ``stride``-th (thinned further to ``max_frames``), always with the last."""
+    last = record.robot.shape[0] - 1
+    stride = max(1, stride)
+    if max_frames is not None and max_frames >= 2:
+        stride = max(stride, -(-last // (max_frames - 1)))
+    steps = list(range(0, last + 1, stride))
+    return steps if steps[-1] == last else [*steps, last]
+
+
+def render_frames(record: EpisodeRecord, *, size_in: float = 5.0, dpi: int = 80, stride: int = 1,
+                  max_frames: int | None = None, overlay: str | None = "auto", actions: ActionSet | None = None,
+                  trail_steps: int | None = None, arrow_s: float = 1.0, title: str | None = None,
+                  progress: bool = False) -> Iterator[np.ndarray]:
+    """Yield the frames (H, W, 3) uint8 of an episode; ``size_in*dpi`` pixels high, wider with an overlay."""
+    actions = actions or ActionSet()
+    key = pick_overlay(record, overlay, actions)
+    frames = _Frames(record, size_in=size_in, dpi=dpi, overlay=key, actions=actions, trail_steps=trail_steps,
+                     arrow_s=arrow_s, title=title)
+    steps = frame_steps(record, stride, max_frames)
+    if progress:
+        from tqdm import tqdm
+
+        steps = tqdm(steps, desc=f"animate case {record.case.index}", unit="frame", leave=False)
+    for k in steps:
+        yield frames.render(k)
+
+
+def find_ffmpeg() -> str | None:
+    """Path of an ffmpeg executable from the ``imageio-ffmpeg`` wheel (or ``IMAGEIO_FFMPEG_EXE``), or None."""
+    try:
+        import imageio_ffmpeg
+
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except Exception:  # ImportError, or RuntimeError when the wheel has no binary for this platform
+        return None
+
+
+def _pad16(frame: np.ndarray) -> np.ndarray:
+    """H.264 with yuv420p wants sizes divisible by 16; pad with white instead of letting ffmpeg rescale."""
+    h, w = frame.shape[:2]
+    return np.pad(frame, ((0, -h % 16), (0, -w % 16), (0, 0)), constant_values=255)
+
+
+def save_animation(record: EpisodeRecord, path: str | Path, *, fps: float | None = None, hold_s: float = 1.0,
+                   progress: bool = True, **frame_kw) -> Path:
+    """Write the episode as ``.gif`` or ``.mp4`` and return the path actually written.
+
+    Args:
+        record: the episode.
+        path: output file; the suffix picks the format.
+        fps: frames per second; by default real time (one frame per drawn step).
+        hold_s: how long the last frame (with the outcome) stays on screen.
+        progress: show a progress bar over frames.
+        **frame_kw: passed to :func:`render_frames` (size_in, dpi, stride, max_frames, overlay, ...).
+    """
+    path = Path(path)
+    fmt = path.suffix.lower()
+    if fmt not in (".gif", ".mp4"):
+        raise CrowdplanError(f"cannot write an animation to {str(path)!r}; use a .gif or .mp4 file name")
+    steps = frame_steps(record, frame_kw.get("stride", 1), frame_kw.get("max_frames"))
+    step_s = record.time_step_s * (steps[1] - steps[0] if len(steps) > 1 else 1)
+    fps = fps or 1.0 / step_s
+    frames = list(render_frames(record, progress=progress, **frame_kw))
+    frames += [frames[-1]] * int(round(hold_s * fps))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if fmt == ".mp4":
+        exe = find_ffmpeg()
+        if exe is not None:
+            import imageio.v2 as imageio
+
+            with imageio.get_writer(path, format="FFMPEG", mode="I", fps=fps, codec="libx264", pixelformat="yuv420p",
+                                    macro_block_size=1, ffmpeg_log_level="error") as writer:
+                for f in frames:
+                    writer.append_data(_pad16(f))
+            return path
+        gif = path.with_suffix(".gif")
+        print(f"crowdplan: no ffmpeg found for {path.name} (pip install imageio-ffmpeg, or set IMAGEIO_FFMPEG_EXE); "
+              f"wrote a GIF instead: {gif}", file=sys.stderr)
+        path = gif
+    import imageio.v3 as iio
+
+    iio.imwrite(path, np.stack(frames), extension=".gif", duration=1000.0 / fps, loop=0)  # pillow: ms per frame
+    return path

@@ -1,0 +1,35 @@
+"""Stable-Baselines3 runs on the env unchanged: its checker passes and the example script trains PPO."""
+
+import importlib.util
+import warnings
+from pathlib import Path
+
+import pytest
+
+sb3 = pytest.importorskip("stable_baselines3")
+
+from crowdplan.envs.crowd_env import CrowdNavEnv  # noqa: E402
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "train_ppo_sb3.py"
+
+
+@pytest.mark.parametrize("observation", ["flat", "structured"])
+def test_sb3_env_checker_passes(observation):
+    from stable_baselines3.common.env_checker import check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        # (N, 5) humans are meant as a set; SB3's MultiInputPolicy flattens them, after this advice.
+        warnings.filterwarnings("ignore", message=".*humans has an unconventional shape")
+        check_env(CrowdNavEnv(observation=observation), warn=True)
+
+
+def test_example_trains_ppo_on_a_tiny_budget(capsys):
+    spec = importlib.util.spec_from_file_location("train_ppo_sb3", EXAMPLE)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    result = example.main(["--timesteps", "256", "--eval-episodes", "2", "--set", "sim.n_humans=2"])
+    assert result["model"].num_timesteps >= 256
+    rates = [result[k] for k in ("success_rate", "collision_rate", "timeout_rate")]
+    assert sum(rates) == pytest.approx(1.0)
+    assert "2 test cases" in capsys.readouterr().out

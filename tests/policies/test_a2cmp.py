@@ -1,0 +1,38 @@
+import numpy as np
+import torch
+
+from crowdplan.envs.actions import ActionSet
+from crowdplan.policies.a2cmp import A2CMPPolicy, sample_categorical
+from crowdplan.policies.base import Observation
+from crowdplan.policies.networks import ActorCritic
+
+
+def test_table1_layer_sizes():
+    net = ActorCritic(9 + 5 * 5)
+    shapes = [tuple(p.shape) for p in net.parameters()]
+    assert shapes == [(128, 34), (128,), (256, 128), (256,), (1, 256), (1,), (81, 256), (81,)]
+
+
+def test_sampling_follows_the_distribution():
+    probs = np.tile([0.7, 0.2, 0.1, 0.0], (20000, 1))
+    draws = sample_categorical(probs, np.random.default_rng(0))
+    freq = np.bincount(draws, minlength=4) / len(draws)
+    np.testing.assert_allclose(freq, [0.7, 0.2, 0.1, 0.0], atol=0.015)
+
+
+def test_greedy_and_sampled_modes_and_velocities():
+    torch.manual_seed(0)
+    net = ActorCritic(9 + 5)
+    rng = np.random.default_rng(0)
+    robot = np.array([[-4.0, 0.0, 0.0, 0.0, 0.3, 4.0, 0.0, 1.0, 0.0]] * 3)
+    humans = np.array([[[0.0, 0.0, 0.0, 0.0, 0.3]]] * 3)
+    obs = Observation(robot, humans, 0.25)
+    actions = ActionSet()
+    greedy = A2CMPPolicy(net, actions).act(obs, rng)
+    assert len(set(greedy.action_index.tolist())) == 1  # same state, same argmax
+    np.testing.assert_allclose(greedy.velocities, actions.to_velocity(greedy.action_index, 1.0))
+    assert greedy.extras["action_probs"].shape == (3, 81)
+    sampled = A2CMPPolicy(net, actions, mode="sample").act(
+        Observation(np.repeat(robot, 100, 0), np.repeat(humans, 100, 0), 0.25), rng
+    )
+    assert len(set(sampled.action_index.tolist())) > 1  # an untrained actor is close to uniform

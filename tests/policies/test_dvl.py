@@ -1,0 +1,47 @@
+import numpy as np
+
+from crowdplan import types as T
+from crowdplan.config import load_config
+from crowdplan.envs.actions import ActionSet
+from crowdplan.policies.base import Observation
+from crowdplan.policies.dvl import DVLPolicy, lookahead
+from crowdplan.policies.features import value_input_dim
+from crowdplan.policies.mlp import MLP
+
+
+def _obs(robot_xy, goal_xy, human_xy, human_v):
+    robot = np.zeros((1, T.ROBOT_DIM))
+    robot[0, [T.R_PX, T.R_PY, T.R_RADIUS, T.R_GX, T.R_GY, T.R_VPREF]] = [*robot_xy, 0.3, *goal_xy, 1.0]
+    humans = np.array([[[*human_xy, *human_v, 0.3]]])
+    return Observation(robot, humans, 0.25)
+
+
+def test_lookahead_moves_robot_by_action_and_humans_at_constant_velocity():
+    obs = _obs((0.0, 0.0), (4.0, 0.0), (2.0, 0.0), (-1.0, 0.0))
+    unit = ActionSet().unit_velocities
+    nxt, nxt_h, dmin, reached = lookahead(obs.robot, obs.humans, unit, 0.25)
+    east_full = 1 + 0 * 5 + 4  # heading 0, speed 5/5
+    np.testing.assert_allclose(nxt[0, east_full, [T.R_PX, T.R_PY]], [0.25, 0.0])
+    np.testing.assert_allclose(nxt_h[0, 0, [T.H_PX, T.H_PY]], [1.75, 0.0])
+    # closing at 2 m/s for 0.25 s: centre gap 2 - 0.5 = 1.5, surface gap 1.5 - 0.6 = 0.9
+    assert abs(dmin[0, east_full] - 0.9) < 1e-12
+    assert not reached.any()
+
+
+def test_greedy_choice_avoids_certain_collision():
+    cfg = load_config()
+    # A value net that is zero everywhere: the choice is driven by R alone.
+    net = MLP(value_input_dim(1), (4,), np.random.default_rng(0))
+    for w in net.weights:
+        w[:] = 0.0
+    for b in net.biases:
+        b[:] = 0.0
+    cfg1 = load_config(overrides=["sim.n_humans=1"])
+    pol = DVLPolicy(net, ActionSet(cfg.actions), cfg1.reward, cfg1.sim)
+    obs = _obs((0.0, 0.0), (4.0, 0.0), (0.7, 0.0), (0.0, 0.0))  # human 0.1 m beyond contact, straight ahead
+    q = pol.action_values(obs)
+    east_full = 1 + 4
+    assert q[0, east_full] == -0.25  # that action collides: terminal, not bootstrapped
+    assert pol.act(obs).action_index[0] != east_full
+    near_goal = _obs((3.8, 0.0), (4.0, 0.0), (0.0, 3.0), (0.0, 0.0))
+    assert pol.action_values(near_goal).max() == 1.0  # reaching the goal is worth the success reward

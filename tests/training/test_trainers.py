@@ -1,0 +1,128 @@
+"""Tiny end-to-end runs of both trainers: they learn nothing, but every phase, the files and resume are exercised."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from crowdplan import types as T
+from crowdplan.config import load_config
+from crowdplan.envs.actions import ActionSet
+from crowdplan.policies.base import PolicyOutput
+from crowdplan.training.a2cmp import A2CMPTrainer
+from crowdplan.training.checkpoint import load_policy
+from crowdplan.training.dvl import DVLTrainer, epsilon_at
+from crowdplan.training.runs import RunDirError
+
+DVL_TINY = [
+    "dvl.il_episodes=12",
+    "dvl.il_epochs=2",
+    "dvl.rl_episodes=12",
+    "dvl.batches_per_episode=3",
+    "dvl.validation_every=6",
+    "dvl.validation_cases=3",
+    "dvl.checkpoint_every=4",
+    "dvl.memory_capacity=2000",
+]
+A2_TINY = [
+    "a2cmp.il_episodes=6",
+    "a2cmp.il_epochs=2",
+    "a2cmp.rl_episodes=12",
+    "a2cmp.validation_every=6",
+    "a2cmp.validation_cases=3",
+    "a2cmp.checkpoint_every=4",
+    "a2cmp.memory_capacity=2000",
+]
+
+
+def test_epsilon_schedule():
+    assert epsilon_at(0, 0.5, 0.1, 4000) == 0.5
+    assert epsilon_at(2000, 0.5, 0.1, 4000) == pytest.approx(0.3)
+    assert epsilon_at(4000, 0.5, 0.1, 4000) == 0.1
+    assert epsilon_at(9000, 0.5, 0.1, 4000) == 0.1
+
+
+class GoalSeeker:
+    """Test teacher: full speed along the action heading nearest to the goal (always ends at goal or collision)."""
+
+    name = "goal_seeker"
+
+    def __init__(self):
+        self.actions = ActionSet()
+
+    def act(self, obs, rng):
+        d = obs.robot[:, [T.R_GX, T.R_GY]] - obs.robot[:, [T.R_PX, T.R_PY]]
+        h = np.round(np.arctan2(d[:, 1], d[:, 0]) / (2 * np.pi / 16)).astype(int) % 16
+        idx = 1 + h * 5 + 4
+        return PolicyOutput(self.actions.to_velocity(idx, obs.robot[:, T.R_VPREF]), idx)
+
+
+class _Killed(Exception):
+    pass
+
+
+def _kill_at(trainer, episode):
+    original = trainer.optimise
+
+    def optimise(*args):
+        if trainer.episode + 1 == episode:
+            raise _Killed
+        return original(*args)
+
+    trainer.optimise = optimise
+
+
+def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path):
+    cfg = load_config(overrides=DVL_TINY)
+    straight = DVLTrainer(cfg, tmp_path / "a", progress=False)
+    straight.train()
+    run = tmp_path / "a"
+    rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
+    assert [r["episode"] for r in rows] == list(range(1, 13))
+    assert {"reward", "return", "outcome", "time_s", "train/epsilon", "losses/value"} <= set(rows[0])
+    assert len((run / "validation.jsonl").read_text().splitlines()) == 2
+    assert (run / "config.toml").is_file() and (run / "checkpoints" / "best.safetensors").is_file()
+
+    killed = DVLTrainer(cfg, tmp_path / "b", progress=False)
+    _kill_at(killed, 7)
+    with pytest.raises(_Killed):
+        killed.train()
+    resumed = DVLTrainer(cfg, tmp_path / "b", resume=True, progress=False)
+    assert resumed.episode == 4  # the last checkpoint
+    resumed.train()
+    for w1, w2 in zip(straight.model.parameters(), resumed.model.parameters(), strict=True):
+        np.testing.assert_array_equal(w1, w2)
+    rows_b = [json.loads(line) for line in (tmp_path / "b" / "metrics.jsonl").read_text().splitlines()]
+    assert [r["episode"] for r in rows_b] == list(range(1, 13))
+    assert rows_b == rows
+
+    with pytest.raises(RunDirError, match="--resume"):
+        DVLTrainer(cfg, run, progress=False)
+    policy = load_policy("dvl", run)
+    assert policy.name == "dvl"
+
+
+def test_a2cmp_with_teacher_and_resume_is_bit_identical(tmp_path):
+    cfg = load_config(overrides=A2_TINY)
+    teacher = GoalSeeker()
+    straight = A2CMPTrainer(cfg, tmp_path / "a", teacher=teacher, progress=False)
+    straight.train()
+    assert straight.il_summary["demonstrations"] > 0
+    killed = A2CMPTrainer(cfg, tmp_path / "b", teacher=teacher, progress=False)
+    _kill_at(killed, 6)
+    with pytest.raises(_Killed):
+        killed.train()
+    resumed = A2CMPTrainer(cfg, tmp_path / "b", teacher=teacher, resume=True, progress=False)
+    resumed.train()
+    for p1, p2 in zip(straight.learner.parameters(), resumed.learner.parameters(), strict=True):
+        assert torch.equal(p1, p2)
+    pol = load_policy("a2cmp", tmp_path / "a")
+    assert pol.name == "a2cmp"
+
+
+def test_a2cmp_without_imitation_needs_no_teacher(tmp_path):
+    cfg = load_config(overrides=A2_TINY + ["a2cmp.imitation=false", "a2cmp.rl_episodes=5"])
+    best = A2CMPTrainer(cfg, tmp_path / "noil", progress=False).train()
+    assert best.is_file()
+    assert json.loads((tmp_path / "noil" / "run.json").read_text())["algo"] == "a2cmp_noil"

@@ -1,0 +1,66 @@
+import json
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+from crowdplan.errors import CrowdplanError
+from crowdplan.visualization.curves import (
+    convergence_episode,
+    find_runs,
+    moving_average,
+    plot_training_curves,
+    training_curves_figure,
+)
+
+
+def write_run(folder, algo, rewards, outcomes):
+    folder.mkdir(parents=True)
+    (folder / "run.json").write_text(json.dumps({"algo": algo, "seed": 0}))
+    with open(folder / "metrics.jsonl", "w") as fh:
+        for i, (r, o) in enumerate(zip(rewards, outcomes, strict=True), 1):
+            fh.write(json.dumps({"episode": i, "reward": r, "return": r, "outcome": o, "time_s": 10.0}) + "\n")
+    return folder
+
+
+def test_moving_average_by_hand():
+    assert np.allclose(moving_average([1, 2, 3, 4, 5], 2), [1, 1.5, 2.5, 3.5, 4.5])
+    assert np.allclose(moving_average([1, 2, 3], 10), [1, 1.5, 2])
+    with pytest.raises(CrowdplanError):
+        moving_average([1.0], 0)
+
+
+def test_convergence_episode_by_hand():
+    # range 1.0 -> band 0.1 around the final 1.0: the curve is inside from the 4th point (0.95) on.
+    y = [0.0, 0.5, 0.8, 0.95, 1.05, 0.98, 1.0]
+    assert convergence_episode(y, tolerance=0.1) == 4
+    assert convergence_episode(y, episodes=np.arange(10, 80, 10), tolerance=0.1) == 40
+    assert convergence_episode(y, tolerance=0.01) == 7  # only the last point is within 1%
+    assert convergence_episode(y, tolerance=0.1, hold=5) is None  # inside for 4 points only
+    assert convergence_episode([2.0, 2.0]) == 1  # flat from the start
+    assert convergence_episode([]) is None
+
+
+def test_plot_overlays_runs_and_reports_convergence(tmp_path):
+    rng = np.random.default_rng(0)
+    n = 400
+    p = np.clip(np.arange(n) / 200, 0, 1)  # success probability rises, then holds
+    outcomes = np.where(rng.random(n) < p, "success", "collision")
+    rewards = np.where(outcomes == "success", 1.0, -0.25)
+    write_run(tmp_path / "repro" / "a2cmp", "a2cmp", rewards.tolist(), outcomes.tolist())
+    write_run(tmp_path / "repro" / "dvl", "dvl", rewards[::-1].tolist(), outcomes[::-1].tolist())
+    assert [r.name for r in find_runs([tmp_path / "repro"])] == ["a2cmp", "dvl"]
+    out = tmp_path / "curves.png"
+    summaries = plot_training_curves([tmp_path / "repro"], out, window=20, width_in=4, height_in=4, dpi=30)
+    assert mpimg.imread(out).shape[:2] == (120, 120)
+    assert [s.label for s in summaries] == ["a2cmp", "dvl"]
+    a2cmp, dvl = summaries
+    assert a2cmp.episodes == n and a2cmp.final_success_rate > 0.8
+    assert a2cmp.convergence_episode is not None and 150 < a2cmp.convergence_episode < n
+    fig, again = training_curves_figure([tmp_path / "repro"], window=20, dpi=20)
+    assert len(fig.axes) == 3 and again == summaries
+
+
+def test_not_a_run_folder(tmp_path):
+    with pytest.raises(CrowdplanError, match="metrics.jsonl"):
+        find_runs([tmp_path])

@@ -1,0 +1,91 @@
+import json
+import re
+
+import numpy as np
+import pytest
+
+from crowdplan.config import save_config
+from crowdplan.errors import CrowdplanError
+from crowdplan.evaluation.runner import evaluate
+from crowdplan.policies.orca import OrcaPolicy
+from crowdplan.records import save_records
+from crowdplan.visualization.report import write_report
+
+FAST = {"animations": 1, "max_frames": 3, "dpi": 30, "window": 10, "progress": False}
+
+
+def make_training_run(folder, cfg, algo="a2cmp", episodes=60):
+    """A training-run folder as the trainers write it, with made-up but well-formed metrics."""
+    folder.mkdir(parents=True)
+    save_config(cfg, folder / "config.toml")
+    (folder / "run.json").write_text(json.dumps({"algo": algo, "seed": 0, "command": "test"}))
+    rng = np.random.default_rng(0)
+    with open(folder / "metrics.jsonl", "w") as fh:
+        for e in range(1, episodes + 1):
+            outcome = "success" if rng.random() < e / episodes else "collision"
+            reward = 1.0 if outcome == "success" else -0.25
+            fh.write(json.dumps({"episode": e, "reward": reward, "return": 0.9 * reward, "outcome": outcome,
+                                 "time_s": 9.0}) + "\n")
+    return folder
+
+
+def make_repro(root, cfg):
+    """A reproduce folder: one sub-run, and ORCA evaluated on 3 test cases with its records saved."""
+    make_training_run(root / "a2cmp", cfg)
+    save_config(cfg, root / "config.toml")
+    result = evaluate(cfg, OrcaPolicy(cfg.orca), 3)
+    (root / "eval").mkdir()
+    save_records(result.records, root / "eval" / "records_orca.npz", cfg)
+    (root / "eval" / "summary.json").write_text(json.dumps({"orca": result.summary}))
+    return root
+
+
+def assert_self_contained(page: str):
+    assert "http://" not in page and "https://" not in page
+    assert not re.search(r"<(script|link|iframe|object|embed)\b", page, re.I)
+    assert "@import" not in page and "url(" not in page
+    refs = re.findall(r"""(?:src|href)\s*=\s*["']([^"']*)""", page, re.I)
+    assert refs and all(r.startswith("data:") for r in refs)
+
+
+def test_report_of_a_reproduce_folder(tmp_path, tiny_cfg):
+    root = make_repro(tmp_path / "repro", tiny_cfg)
+    html_path, md_path = write_report(root, tmp_path / "out" / "report.html", **FAST)
+    page = html_path.read_text()
+    assert_self_contained(page)
+    assert "Table 3" in page and "0.99/0.00/0.01/12.5" in page  # the paper's ORCA row beside ours
+    assert page.count("data:image/png;base64,") >= 3  # curves, trajectories, scenario
+    assert "data:image/gif;base64," in page
+    assert "n_humans = 3" in page  # the configuration
+    md = md_path.read_text()
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
+    assert len(images) >= 4 and all((md_path.parent / p).is_file() for p in images)
+    assert "| orca |" in md
+
+
+def test_report_without_records_runs_the_policies_it_can_load(tmp_path, tiny_cfg):
+    run = make_training_run(tmp_path / "run", tiny_cfg)
+    html_path, _md = write_report(run, tmp_path / "report.html", episodes=2, **FAST)
+    page = html_path.read_text()
+    assert_self_contained(page)
+    assert "no saved episode records" in page and "ran 2 test cases" in page
+    assert "Could not load policy &#x27;a2cmp&#x27;" in page or "| a2cmp |" in (tmp_path / "report.md").read_text()
+
+
+def test_report_needs_a_folder_and_an_html_name(tmp_path):
+    with pytest.raises(CrowdplanError, match="does not exist"):
+        write_report(tmp_path / "missing", tmp_path / "r.html")
+    with pytest.raises(CrowdplanError, match=".html"):
+        write_report(tmp_path, tmp_path / "r.md")
+    with pytest.raises(CrowdplanError, match="not a run folder"):
+        write_report(tmp_path, tmp_path / "r.html")
+
+
+def test_figure_modules_import_matplotlib_only_when_drawing():
+    import subprocess
+    import sys
+
+    code = ("import sys, crowdplan.records, crowdplan.visualization.report, crowdplan.visualization.animation, "
+            "crowdplan.visualization.trajectories, crowdplan.visualization.curves, crowdplan.visualization.scenario; "
+            "sys.exit('matplotlib' in sys.modules)")
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0
