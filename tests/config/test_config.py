@@ -105,7 +105,8 @@ def test_toml_round_trip(tmp_path):
     again = load_config(path)
     assert again == cfg
     assert again.dvl.hidden_sizes == (64, 32) and isinstance(again.dvl.hidden_sizes, tuple)
-    assert load_config(path, ["sim.n_humans=3"]) == dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, n_humans=3))
+    three = dataclasses.replace(cfg, sim=dataclasses.replace(cfg.sim, n_humans=3))
+    assert load_config(path, ["sim.n_humans=3"]) == three
     save_config(Config(), path)
     assert load_config(path) == Config()
 

@@ -1,9 +1,6 @@
 """The ORCA robot policy: goal seeking, avoidance, safety space, speed limit and batching."""
 
-import dataclasses
-
 import numpy as np
-import pytest
 
 from crowdplan.config import OrcaConfig, load_config
 from crowdplan.evaluation.metrics import summarize
@@ -37,7 +34,7 @@ def test_alone_it_heads_straight_for_the_goal_at_v_pref_and_slows_in_the_last_me
 def test_it_deviates_for_a_human_in_its_way_and_never_exceeds_v_pref():
     human = [[1.0, 0.02, -1.0, 0.0, 0.3]]  # walking straight at the robot
     vel = OrcaPolicy().act(observation((0.0, 0.0), (4.0, 0.0), human, robot_vel=(1.0, 0.0))).velocities[0]
-    assert abs(vel[1]) > 0.05 or vel[0] < 0.5  # it does not keep its preferred (1, 0)
+    assert vel[1] < -0.2  # it sidesteps (the human is slightly to its left) instead of keeping (1, 0)
     assert np.hypot(*vel) <= 1.0 + 1e-12
 
 
@@ -50,7 +47,8 @@ def test_batched_act_equals_single_acts():
     policy = OrcaPolicy()
     batch = policy.act(Observation(robots, humans, 0.25)).velocities
     for i in range(4):
-        np.testing.assert_array_equal(batch[i], policy.act(Observation(robots[i:i + 1], humans[i:i + 1], 0.25)).velocities[0])
+        single = policy.act(Observation(robots[i : i + 1], humans[i : i + 1], 0.25)).velocities[0]
+        np.testing.assert_array_equal(batch[i], single)
     assert np.all(np.hypot(*batch.T) <= 1.0 + 1e-12)
 
 
@@ -72,10 +70,8 @@ def test_visible_orca_robot_succeeds_on_test_cases():
     assert sum(r.outcome is Outcome.COLLISION for r in recs) <= 2
 
 
-@pytest.mark.slow
 def test_invisible_robot_is_much_worse_than_visible():
     cfg = load_config(None, ["sim.robot_visible=false"])
     recs = run_episodes(cfg, OrcaPolicy(cfg.orca), cases_for("test", 60), np.random.default_rng(0), batch_size=16)
     rate = summarize(recs, cfg.reward, 0.2)["success_rate"]
-    assert 0.2 <= rate <= 0.75  # CrowdNav's published 0.43 in this setting (500 cases; wide band for 60)
-    assert dataclasses.replace(cfg.sim, robot_visible=True).robot_visible
+    assert 0.25 <= rate <= 0.65  # CrowdNav's published figure in this setting is 0.43 (wide band for 60 cases)

@@ -40,7 +40,8 @@ def test_orca_humans_do_not_collide_with_each_other_over_100_training_episodes(r
         while not world.done.all():
             before = world.state.human_pos.copy()
             world.step(np.zeros((batch, 2)))
-            worst = min(worst, human_gaps_over_step(before, world.state.human_pos, world.state.human_radius, 0.25).min())
+            gaps = human_gaps_over_step(before, world.state.human_pos, world.state.human_radius, 0.25)
+            worst = min(worst, gaps.min())
             steps += 1
         assert world.steps.min() == 100  # all timed out: the robot never interfered
     assert steps == 4 * 100

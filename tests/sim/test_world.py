@@ -134,6 +134,20 @@ def test_speeds_above_v_pref_are_rejected_and_float_excess_is_clipped(spec_facto
     np.testing.assert_array_equal(world.state.robot_pos, np.tile([0.25, 0.0], (batch_size, 1)))
 
 
+def test_clipping_is_the_same_in_the_one_slot_and_the_batched_path(spec_factory):
+    spec = spec_factory([0.0, 0.0], [4.0, 0.0], [[-3.0, 3.0]], [[3.0, -3.0]])
+    one, two = world_with(spec), world_with(spec, batch_size=2)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        angle = rng.uniform(0, 2 * np.pi)
+        vel = np.array([np.cos(angle), np.sin(angle)]) * (1.0 + rng.uniform(0, 9e-5))
+        one.step(vel[None])
+        two.step(np.stack([vel, vel]))
+        assert one.state.robot_vel[0].tobytes() == two.state.robot_vel[0].tobytes()
+        assert np.hypot(*one.state.robot_vel[0]) <= 1.0 + 1e-15
+    assert one.state.robot_pos[0].tobytes() == two.state.robot_pos[1].tobytes()
+
+
 def test_velocities_of_the_wrong_shape_are_rejected(spec_factory):
     world = world_with(spec_factory([0.0, 0.0], [4.0, 0.0], [[-3.0, 3.0]], [[3.0, -3.0]]), batch_size=2)
     with pytest.raises(ActionError, match=r"shape \(2, 2\)"):
@@ -174,7 +188,8 @@ def test_observable_layouts(spec_factory):
     np.testing.assert_allclose(robot[0], [1.15, 2.2, 0.6, 0.8, 0.3, 3.0, 4.0, 1.0, np.arctan2(0.8, 0.6)])
     assert robot[0, R_PX] == world.state.robot_pos[0, 0] and robot[0, R_GX] == 3.0 and robot[0, R_VPREF] == 1.0
     assert robot[0, R_THETA] == world.state.robot_theta[0]
-    np.testing.assert_allclose(humans[0, :, H_VX:], [[np.sqrt(0.5), -np.sqrt(0.5), 0.4], [-np.sqrt(0.5), np.sqrt(0.5), 0.4]])
+    h = np.sqrt(0.5)
+    np.testing.assert_allclose(humans[0, :, H_VX:], [[h, -h, 0.4], [-h, h, 0.4]])
     assert np.all(humans[0, :, H_RADIUS] == 0.4)
 
 
@@ -182,3 +197,24 @@ def test_reset_rejects_a_different_number_of_humans(spec_factory):
     world = CrowdWorld(SimConfig(n_humans=2), OrcaConfig(), 1)
     with pytest.raises(ValueError, match="episode has 1 humans but the world was built for 2"):
         world.reset(0, spec_factory([0.0, 0.0], [4.0, 0.0], [[1.0, 1.0]], [[2.0, 2.0]]))
+
+
+def test_an_episode_that_never_reaches_the_goal_is_recorded_as_a_timeout_at_25_s():
+    from crowdplan.config import load_config
+    from crowdplan.policies.base import PolicyOutput
+    from crowdplan.rollout import cases_for, run_episodes
+    from crowdplan.types import Outcome
+
+    class Stop:
+        name = "stop"
+
+        def act(self, obs, rng):
+            return PolicyOutput(np.zeros((obs.batch_size, 2)), np.zeros(obs.batch_size, dtype=np.int64))
+
+    cfg = load_config(None, ["sim.n_humans=0"])
+    for batch_size in (1, 2):
+        recs = run_episodes(cfg, Stop(), cases_for("test", 2), np.random.default_rng(0), batch_size=batch_size)
+        for rec in recs:
+            assert rec.outcome is Outcome.TIMEOUT and rec.steps == 100 and rec.time_s == 25.0
+            assert rec.humans.shape == (101, 0, 5) and np.all(np.isinf(rec.min_separation_m))
+            np.testing.assert_array_equal(rec.rewards, 0.0)

@@ -81,7 +81,7 @@ def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path):
     rows = [json.loads(line) for line in (run / "metrics.jsonl").read_text().splitlines()]
     assert [r["episode"] for r in rows] == list(range(1, 13))
     assert {"reward", "return", "outcome", "time_s", "train/epsilon", "losses/value"} <= set(rows[0])
-    assert len((run / "validation.jsonl").read_text().splitlines()) == 2
+    assert [json.loads(x)["episode"] for x in (run / "validation.jsonl").read_text().splitlines()] == [0, 6, 12]
     assert (run / "config.toml").is_file() and (run / "checkpoints" / "best.safetensors").is_file()
 
     killed = DVLTrainer(cfg, tmp_path / "b", progress=False)

@@ -14,6 +14,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", action="store_true", help="continue a stopped run in --out")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
     p.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    p.add_argument("--seeds", help="comma-separated seeds: one full run per seed in OUT/seed<k>, then mean and spread")
     p.add_argument("--episodes", type=int, default=500, help="test cases per policy (default 500)")
     p.add_argument("--quick", action="store_true", help="tiny budgets that only check the pipeline runs")
     p.add_argument("--quiet", action="store_true", help="no progress output")
@@ -22,14 +23,33 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
+    from crowdplan.evaluation.seeds import aggregate, seeds_table
     from crowdplan.training.reproduce import Pipeline
 
     if args.quick and not args.config:
         args.config = str(resources.files("crowdplan") / "configs" / "quick.toml")
-    cfg = config_from_args(args, [f"seed={args.seed}"])
-    pipe = Pipeline(
-        cfg, args.out, resume=args.resume, overwrite=args.overwrite, episodes=args.episodes, progress=not args.quiet
-    )
-    report = pipe.run()
-    print(f"report: {report}")
+    seeds = [int(x) for x in args.seeds.split(",")] if args.seeds else [args.seed]
+    out = Path(args.out)
+    for seed in seeds:
+        folder = out / f"seed{seed}" if args.seeds else out
+        resume = args.resume or (args.seeds is not None and (folder / "pipeline.json").is_file())
+        cfg = config_from_args(args, [f"seed={seed}"])
+        pipe = Pipeline(
+            cfg,
+            folder,
+            resume=resume,
+            overwrite=args.overwrite and not resume,
+            episodes=args.episodes,
+            progress=not args.quiet,
+        )
+        print(f"report: {pipe.run()}")
+    if args.seeds:
+        agg = aggregate([out / f"seed{s}" / "eval" / "summary.json" for s in seeds])
+        (out / "seeds.json").write_text(json.dumps(agg, indent=2) + "\n")
+        table = seeds_table(agg)
+        (out / "seeds.md").write_text(f"# Mean ± std (min-max) over seeds {args.seeds}\n\n{table}\n")
+        print(table)
     return 0

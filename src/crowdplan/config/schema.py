@@ -93,7 +93,7 @@ class RewardConfig:
     collision: float = -0.25
     success: float = 1.0
     timeout: float = 0.0
-    discomfort_form: str = "cadrl"  # cadrl: -0.1 + d/2 ; crowdnav: (d - 0.2) * 0.5 * dt ; none
+    discomfort_form: str = "crowdnav"  # crowdnav: (d - 0.2) * 0.5 * dt ; cadrl: -0.1 + d/2 ; none
     discount: float = 0.9  # gamma, applied as gamma ** (dt * v_pref) per step
 
     def __post_init__(self) -> None:

@@ -2,8 +2,9 @@
 
 Order of checks: collision, then goal, then discomfort; a timeout adds
 ``cfg.timeout`` (0 by default). The paper prints the discomfort term as
-``-0.1 - d/2``, which would reward getting closer; the default ``cadrl`` form is
-CADRL's intended ``-0.1 + d/2``, and ``crowdnav`` is ``(d - 0.2) * 0.5 * dt``.
+``-0.1 - d/2``, which would reward getting closer; the default ``crowdnav`` form is
+``(d - 0.2) * 0.5 * dt`` (the reward of the code the paper built on), and ``cadrl`` is
+CADRL's intended ``-0.1 + d/2``.
 See docs/paper-choices.md.
 """
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections import deque
+from itertools import chain
 
 import numpy as np
 import pyrvo
@@ -39,7 +40,10 @@ class OrcaHumans:
 
     def reset(self, slot: int, state: CrowdState) -> None:
         sim = new_simulator(self._orca_cfg, self._sim_cfg.time_step_s)
-        add_agents(sim, self._orca_cfg, state.human_pos[slot], state.human_vel[slot], state.human_radius[slot], state.human_v_pref[slot])
+        add_agents(
+            sim, self._orca_cfg, state.human_pos[slot], state.human_vel[slot], state.human_radius[slot],
+            state.human_v_pref[slot],
+        )
         if self._visible:
             add_agents(
                 sim, self._orca_cfg, state.robot_pos[slot : slot + 1], state.robot_vel[slot : slot + 1],
@@ -89,7 +93,7 @@ class OrcaHumans:
         step_slot, values = self.step_slot, []
         for b in rows:
             values += step_slot(b, robot_pos[b], robot_vel[b], pref[b])
-        new = np.array(values, dtype=np.float64).reshape(-1, n, 2)
+        new = np.fromiter(chain.from_iterable(values), np.float64, 2 * len(values)).reshape(-1, n, 2)
         if all_active:
             return new
         out = state.human_vel.copy()

@@ -17,7 +17,9 @@ def new_simulator(cfg: OrcaConfig, time_step_s: float) -> pyrvo.RVOSimulator:
     """An empty RVO2 simulator with the field's usual agent defaults."""
     sim = pyrvo.RVOSimulator()
     sim.set_time_step(float(time_step_s))
-    sim.set_agent_defaults(cfg.neighbor_dist_m, cfg.max_neighbors, cfg.time_horizon_s, cfg.time_horizon_obst_s, 0.3, 1.0)
+    sim.set_agent_defaults(
+        cfg.neighbor_dist_m, cfg.max_neighbors, cfg.time_horizon_s, cfg.time_horizon_obst_s, 0.3, 1.0
+    )
     return sim
 
 

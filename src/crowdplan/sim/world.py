@@ -4,17 +4,21 @@ A step is a fixed sequence: humans choose velocities from the state at the
 start of the step, every agent moves at constant velocity for one time step,
 then events are detected over the whole step (closest approach, so nothing
 tunnels). Rewards are not computed here: see :mod:`crowdplan.envs.rewards`.
+
+A one-slot world (the Gymnasium env's) takes a plain-Python path through the
+same arithmetic, because numpy's per-call overhead dominates at B = 1; both
+paths give bit-identical episodes (tests/sim/test_determinism.py).
 """
 
 from __future__ import annotations
 
 import math
+from itertools import chain
 
 import numpy as np
 
-from crowdplan.errors import CrowdplanError
-
 from crowdplan.config import OrcaConfig, SimConfig
+from crowdplan.errors import CrowdplanError
 from crowdplan.sim.geometry import min_separation
 from crowdplan.sim.humans import OrcaHumans, make_humans
 from crowdplan.sim.state import CrowdState, EpisodeSpec, StepEvents
@@ -161,10 +165,17 @@ class CrowdWorld:
         vel = self._as_velocity_array(robot_vel)
         ((vx, vy),) = vel.tolist()
         speed = math.sqrt(vx * vx + vy * vy)
-        if not speed <= s.robot_v_pref[0]:  # also NaN
-            vel, speeds = self._clip_velocities(vel, np.array([speed]))
-            ((vx, vy),) = vel.tolist()
-            speed = float(speeds[0])
+        v_pref = float(s.robot_v_pref[0])
+        if not speed <= v_pref:  # also NaN
+            if speed <= v_pref * (1.0 + SPEED_TOLERANCE) + 1e-9:  # float excess: clip as _clip_velocities does
+                scale = v_pref / max(speed, 1e-12)
+                vx, vy = vx * scale, vy * scale
+                vel = np.array([[vx, vy]])
+                speed = math.sqrt(vx * vx + vy * vy)
+            else:  # not finite or too fast: the batched check raises the error
+                vel, speeds = self._clip_velocities(vel, np.array([speed]))
+                ((vx, vy),) = vel.tolist()
+                speed = float(speeds[0])
         ((rx, ry),) = s.robot_pos.tolist()
         ((gx, gy),) = s.robot_goal.tolist()
         robot_radius = float(s.robot_radius[0])
@@ -176,7 +187,8 @@ class CrowdWorld:
             human_vel = []
         elif isinstance(self._humans, OrcaHumans):
             pref = []
-            for (px, py), (hgx, hgy), v_pref in zip(human_pos, s.human_goal[0].tolist(), s.human_v_pref[0].tolist()):
+            goals, v_prefs = s.human_goal[0].tolist(), s.human_v_pref[0].tolist()
+            for (px, py), (hgx, hgy), v_pref in zip(human_pos, goals, v_prefs, strict=True):
                 dx, dy = hgx - px, hgy - py  # geometry.preferred_velocity
                 dist = math.sqrt(dx * dx + dy * dy)
                 scale = (dist if dist < v_pref else v_pref) / dist if dist > 1e-9 else 0.0
@@ -188,7 +200,7 @@ class CrowdWorld:
         # Closest approach over the step (geometry.min_separation), then constant-velocity moves.
         dmin = math.inf
         new_pos = []
-        for (px, py), (hvx, hvy), radius in zip(human_pos, human_vel, human_radius):
+        for (px, py), (hvx, hvy), radius in zip(human_pos, human_vel, human_radius, strict=True):
             qx, qy = rx - px, ry - py
             wx, wy = vx - hvx, vy - hvy
             speed_sq = wx * wx + wy * wy
@@ -200,14 +212,14 @@ class CrowdWorld:
             gap = math.sqrt(nx * nx + ny * ny) - robot_radius - radius
             if gap < dmin:
                 dmin = gap
-            new_pos.append((px + hvx * dt, py + hvy * dt))
+            new_pos += (px + hvx * dt, py + hvy * dt)  # flat: numpy builds arrays fastest from flat lists
 
         rx, ry = rx + vx * dt, ry + vy * dt
         s.robot_pos = np.array([[rx, ry]])
         s.robot_vel = vel
         s.robot_theta = np.arctan2(vel[:, 1], vel[:, 0]) if speed > 1e-9 else s.robot_theta.copy()
         s.human_pos = np.array(new_pos, dtype=np.float64).reshape(1, n, 2)
-        s.human_vel = np.array(human_vel, dtype=np.float64).reshape(1, n, 2)
+        s.human_vel = np.fromiter(chain.from_iterable(human_vel), np.float64, 2 * n).reshape(1, n, 2)
         self.steps = self.steps + 1
         s.time_s = self.steps * dt
 

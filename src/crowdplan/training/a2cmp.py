@@ -156,7 +156,9 @@ class A2CMPTrainer:
         if self.stage == "il":
             self.imitation()
         metrics = MetricsWriter(self.run_dir / "metrics.jsonl", keep_until_episode=self.episode)
-        val_log = MetricsWriter(self.run_dir / "validation.jsonl", keep_until_episode=self.episode)
+        val_log = MetricsWriter(self.run_dir / "validation.jsonl", keep_until_episode=self.episode or -1)
+        if self.episode == 0 and self.ac.validation_cases:
+            self._validate(val_log)  # the imitation-only model competes for "best" too
         bar = progress_bar(self.ac.rl_episodes, self.episode, "a2cmp reinforcement learning", self.progress)
         try:
             while self.episode < self.ac.rl_episodes:
@@ -181,17 +183,21 @@ class A2CMPTrainer:
             self._save("best")
         return best
 
+    def _validate(self, val_log: MetricsWriter) -> None:
+        """Greedy validation; the best model so far (by success, then return) is kept."""
+        summary = validate(self.cfg, self.policy("greedy"), self.ac.validation_cases)
+        val_log.write({"episode": self.episode, **summary})
+        val_log.flush()
+        if better(summary, self.best):
+            self.best = summary
+            self._save("best")
+
     def _periodic(self, metrics: MetricsWriter, val_log: MetricsWriter) -> None:
         ac = self.ac
         if self.episode % ac.sync_every_episodes == 0:
             self.behaviour.load_state_dict(self.learner.state_dict())  # line 27
         if ac.validation_cases and self.episode % ac.validation_every == 0:
-            summary = validate(self.cfg, self.policy("greedy"), ac.validation_cases)
-            val_log.write({"episode": self.episode, **summary})
-            val_log.flush()
-            if better(summary, self.best):
-                self.best = summary
-                self._save("best")
+            self._validate(val_log)
         if self.episode % ac.checkpoint_every == 0:
             metrics.flush()
             val_log.flush()

@@ -136,7 +136,9 @@ class DVLTrainer:
         if self.stage == "il":
             self.imitation()
         metrics = MetricsWriter(self.run_dir / "metrics.jsonl", keep_until_episode=self.episode)
-        val_log = MetricsWriter(self.run_dir / "validation.jsonl", keep_until_episode=self.episode)
+        val_log = MetricsWriter(self.run_dir / "validation.jsonl", keep_until_episode=self.episode or -1)
+        if self.episode == 0 and self.dc.validation_cases:
+            self._validate(val_log)  # the imitation-only model competes for "best" too
         dc, cfg = self.dc, self.cfg
         bar = progress_bar(dc.rl_episodes, self.episode, "dvl reinforcement learning", self.progress)
         seed = stream_seed(cfg.seed, "dvl_rl")
@@ -170,17 +172,21 @@ class DVLTrainer:
             self._save("best")
         return best
 
+    def _validate(self, val_log: MetricsWriter) -> None:
+        """Greedy validation; the best model so far (by success, then return) is kept."""
+        summary = validate(self.cfg, self.policy(), self.dc.validation_cases)
+        val_log.write({"episode": self.episode, **summary})
+        val_log.flush()
+        if better(summary, self.best):
+            self.best = summary
+            self._save("best")
+
     def _periodic(self, metrics: MetricsWriter, val_log: MetricsWriter) -> None:
         dc = self.dc
         if self.episode % dc.target_update_episodes == 0:
             self.target.copy_from(self.model)
         if dc.validation_cases and self.episode % dc.validation_every == 0:
-            summary = validate(self.cfg, self.policy(), dc.validation_cases)
-            val_log.write({"episode": self.episode, **summary})
-            val_log.flush()
-            if better(summary, self.best):
-                self.best = summary
-                self._save("best")
+            self._validate(val_log)
         if self.episode % dc.checkpoint_every == 0:
             metrics.flush()
             val_log.flush()
