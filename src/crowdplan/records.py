@@ -18,12 +18,12 @@ from __future__ import annotations
 
 import json
 import os
+import tomllib
 import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-import tomllib
 
 from crowdplan.config import Config, config_from_dict
 from crowdplan.config.loader import to_toml

@@ -7,6 +7,7 @@ from crowdplan.config import RewardConfig
 from crowdplan.envs.rewards import TERMS, reward_terms, step_discount, total_reward
 
 DT, DISCOMFORT = 0.25, 0.2
+CADRL = RewardConfig(discomfort_form="cadrl")
 
 
 def rewards(cfg, d, collision=False, reached=False, timeout=False):
@@ -20,6 +21,11 @@ def rewards(cfg, d, collision=False, reached=False, timeout=False):
 def test_collision_is_minus_quarter(form):
     terms, total = rewards(RewardConfig(discomfort_form=form), -0.1, collision=True)
     assert total == -0.25 and terms["collision"] == -0.25 and terms["discomfort"] == 0.0
+
+
+def test_default_discomfort_form_is_crowdnavs():
+    assert RewardConfig().discomfort_form == "crowdnav"
+    assert rewards(RewardConfig(), 0.1)[1] == pytest.approx((0.1 - 0.2) * 0.5 * DT)
 
 
 def test_goal_is_plus_one():
@@ -63,11 +69,12 @@ def test_timeout_adds_the_timeout_term_default_zero():
     terms, total = rewards(RewardConfig(timeout=-0.3), 1.0, timeout=True)
     assert total == -0.3 and terms["timeout"] == -0.3
     # A timeout step that is also uncomfortable pays both.
-    assert rewards(RewardConfig(timeout=-0.3), 0.1, timeout=True)[1] == pytest.approx(-0.3 - 0.05)
+    assert rewards(RewardConfig(timeout=-0.3, discomfort_form="cadrl"), 0.1, timeout=True)[1] == pytest.approx(-0.35)
+    assert rewards(RewardConfig(timeout=-0.3), 0.1, timeout=True)[1] == pytest.approx(-0.3 - 0.0125)
 
 
-def test_precedence_collision_then_goal_then_discomfort():
-    cfg = RewardConfig()
+@pytest.mark.parametrize("cfg", [CADRL, RewardConfig()], ids=["cadrl", "crowdnav"])
+def test_precedence_collision_then_goal_then_discomfort(cfg):
     terms, total = rewards(cfg, -0.05, collision=True, reached=True)
     assert total == -0.25 and terms["success"] == 0.0  # a collision on the goal is a collision
     terms, total = rewards(cfg, 0.1, reached=True)
@@ -81,7 +88,7 @@ def test_each_term_is_configurable():
 
 
 def test_vectorised_over_a_batch():
-    terms = reward_terms(RewardConfig(), np.array([-0.1, 0.5, 0.1, 1.0]), np.array([True, False, False, False]),
+    terms = reward_terms(CADRL, np.array([-0.1, 0.5, 0.1, 1.0]), np.array([True, False, False, False]),
                          np.array([False, True, False, False]), np.array([False, False, False, True]), DISCOMFORT, DT)
     np.testing.assert_allclose(total_reward(terms), [-0.25, 1.0, -0.05, 0.0])
 

@@ -44,17 +44,19 @@ def evaluate(
         from tqdm import tqdm
 
         bar = tqdm(total=n, desc=f"evaluate {policy.name}", unit="ep", leave=False)
-    records = run_episodes(
-        cfg,
-        policy,
-        cases_for(phase, n),
-        np.random.default_rng(np.random.SeedSequence([7, seed])),
-        batch_size=batch_size,
-        on_episode=(lambda _rec: bar.update(1)) if bar is not None else None,
-        stats=stats,
-    )
-    if bar is not None:
-        bar.close()
+    try:
+        records = run_episodes(
+            cfg,
+            policy,
+            cases_for(phase, n),
+            np.random.default_rng(np.random.SeedSequence([7, seed])),
+            batch_size=batch_size,
+            on_episode=(lambda _rec: bar.update(1)) if bar is not None else None,
+            stats=stats,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
     summary = summarize(records, cfg.reward, cfg.sim.discomfort_dist_m)
     summary["decision_time_ms"] = stats.seconds_per_decision * 1e3
     summary["phase"] = phase
