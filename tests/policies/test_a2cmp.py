@@ -36,3 +36,14 @@ def test_greedy_and_sampled_modes_and_velocities():
         Observation(np.repeat(robot, 100, 0), np.repeat(humans, 100, 0), 0.25), rng
     )
     assert len(set(sampled.action_index.tolist())) > 1  # an untrained actor is close to uniform
+
+
+def test_wrong_crowd_size_is_a_clear_error():
+    import pytest
+
+    from crowdplan.errors import CrowdplanError
+
+    policy = A2CMPPolicy(ActorCritic(9 + 5 * 5), ActionSet())
+    obs = Observation(np.zeros((1, 9)), np.zeros((1, 3, 5)), 0.25)
+    with pytest.raises(CrowdplanError, match="trained with 5 humans but the scene has 3"):
+        policy.act(obs, np.random.default_rng(0))

@@ -7,7 +7,7 @@ import torch
 
 from crowdplan import types as T
 from crowdplan.envs.actions import ActionSet
-from crowdplan.policies.base import Observation, PolicyOutput
+from crowdplan.policies.base import Observation, PolicyOutput, check_crowd_size
 from crowdplan.policies.features import joint_state
 from crowdplan.policies.networks import ActorCritic
 
@@ -33,9 +33,11 @@ class A2CMPPolicy:
         self.actions = actions
         self.frame = frame
         self.mode = mode
+        self.n_humans = (net.input_dim - T.ROBOT_DIM) // T.HUMAN_DIM
 
     def distribution(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
         """Action probabilities (B, K) and state values (B,)."""
+        check_crowd_size(obs, self.n_humans, "A2CMP")
         x = torch.from_numpy(joint_state(obs.robot, obs.humans, self.frame).astype(np.float32))
         with torch.inference_mode():
             logits, value = self.net(x)

@@ -39,6 +39,17 @@ class PolicyOutput:
     extras: dict[str, np.ndarray] = field(default_factory=dict)
 
 
+def check_crowd_size(obs: Observation, expected: int, policy: str) -> None:
+    """Fixed-input networks see exactly the number of humans they were trained with."""
+    if obs.humans.shape[1] != expected:
+        from crowdplan.errors import CrowdplanError
+
+        raise CrowdplanError(
+            f"this {policy} model was trained with {expected} humans but the scene has {obs.humans.shape[1]}; "
+            f"evaluate with --humans {expected} or train a model for this crowd size"
+        )
+
+
 @runtime_checkable
 class Policy(Protocol):
     """A robot policy. ``rng`` is the only source of randomness it may use."""

@@ -15,8 +15,8 @@ from crowdplan import types as T
 from crowdplan.config import RewardConfig, SimConfig
 from crowdplan.envs.actions import ActionSet
 from crowdplan.envs.rewards import reward_terms, step_discount, total_reward
-from crowdplan.policies.base import Observation, PolicyOutput
-from crowdplan.policies.features import value_features
+from crowdplan.policies.base import Observation, PolicyOutput, check_crowd_size
+from crowdplan.policies.features import HUMAN_FEATURES, SELF_FEATURES, value_features
 from crowdplan.policies.mlp import MLP
 from crowdplan.sim.geometry import min_separation
 
@@ -66,6 +66,7 @@ class DVLPolicy:
         self.actions = actions
         self.reward_cfg = reward_cfg
         self.discomfort_dist_m = sim_cfg.discomfort_dist_m
+        self.n_humans = (value_net.input_dim - len(SELF_FEATURES)) // len(HUMAN_FEATURES)
 
     def action_values(self, obs: Observation) -> np.ndarray:
         """R(s, a) + gamma^(dt v_pref) V(s'_a) for every action, shape (B, K).
@@ -73,6 +74,7 @@ class DVLPolicy:
         Candidates that end the episode (collision or goal) are not bootstrapped:
         their value is the terminal reward alone (CrowdNav adds V(s') there too).
         """
+        check_crowd_size(obs, self.n_humans, "DVL")
         dt = obs.time_step_s
         nxt, nxt_h, dmin, reached = lookahead(obs.robot, obs.humans, self.actions.unit_velocities, dt)
         collision = dmin < 0.0

@@ -169,6 +169,5 @@ def load_policy(name: str, model: str | Path | None = None, mode: str = "greedy"
         raise CheckpointError(
             f"checkpoint {str(path)!r} does not match the {name} network: {str(err).splitlines()[0]}"
         ) from None
-    policy.trained_humans = cfg.sim.n_humans
     policy.checkpoint_meta = meta
     return policy
