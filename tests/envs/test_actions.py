@@ -74,3 +74,11 @@ def test_non_integer_indices_are_rejected(bad):
     with pytest.raises(ActionError, match="is not an integer index into the 81-action set") as err:
         ActionSet().to_velocity(bad)
     assert "\n" not in str(err.value)
+
+
+def test_nearest_maps_each_action_velocity_to_its_index_and_rounds_others():
+    actions = ActionSet()
+    idx = np.arange(actions.n)
+    np.testing.assert_array_equal(actions.nearest(actions.to_velocity(idx, 2.0), 2.0), idx)
+    assert actions.nearest(np.array([0.03, -0.02])) == 0  # almost still: stop
+    assert actions.nearest(np.array([0.97, 0.05])) == 1 + 4  # nearly full speed east

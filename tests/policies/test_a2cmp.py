@@ -47,3 +47,19 @@ def test_wrong_crowd_size_is_a_clear_error():
     obs = Observation(np.zeros((1, 9)), np.zeros((1, 3, 5)), 0.25)
     with pytest.raises(CrowdplanError, match="trained with 5 humans but the scene has 3"):
         policy.act(obs, np.random.default_rng(0))
+
+
+def test_robot_centric_labels_are_relative_to_the_goal_direction():
+    net = ActorCritic(9 + 5)
+    actions = ActionSet()
+    policy = A2CMPPolicy(net, actions, frame="robot_centric")
+    # Robot at the origin with its goal straight up (+y): label "heading 0" means "toward the goal".
+    robot = np.array([[0.0, 0.0, 0.0, 0.0, 0.3, 0.0, 4.0, 1.0, 0.0]])
+    toward_goal = policy.to_world(actions.to_velocity(np.array([1 + 4]), 1.0), robot)
+    np.testing.assert_allclose(toward_goal, [[0.0, 1.0]], atol=1e-12)
+    # labels() inverts to_world for every action of the set, in both frames.
+    for frame in ("robot_centric", "world"):
+        pol = A2CMPPolicy(net, actions, frame=frame)
+        idx = np.arange(actions.n)
+        world = pol.to_world(actions.to_velocity(idx, 1.0), np.repeat(robot, actions.n, 0))
+        np.testing.assert_array_equal(pol.labels(world, np.repeat(robot, actions.n, 0)), idx)

@@ -40,10 +40,19 @@ def test_it_deviates_for_a_human_in_its_way_and_never_exceeds_v_pref():
 
 def test_batched_act_equals_single_acts():
     rng = np.random.default_rng(3)
-    robots = np.column_stack([rng.uniform(-3, 3, (4, 2)), rng.uniform(-0.5, 0.5, (4, 2)), np.full(4, 0.3),
-                              rng.uniform(-3, 3, (4, 2)), np.ones(4), np.zeros(4)])
-    humans = np.concatenate([rng.uniform(-3, 3, (4, 3, 2)), rng.uniform(-0.7, 0.7, (4, 3, 2)), np.full((4, 3, 1), 0.3)],
-                            axis=2)
+    robots = np.column_stack(
+        [
+            rng.uniform(-3, 3, (4, 2)),
+            rng.uniform(-0.5, 0.5, (4, 2)),
+            np.full(4, 0.3),
+            rng.uniform(-3, 3, (4, 2)),
+            np.ones(4),
+            np.zeros(4),
+        ]
+    )
+    humans = np.concatenate(
+        [rng.uniform(-3, 3, (4, 3, 2)), rng.uniform(-0.7, 0.7, (4, 3, 2)), np.full((4, 3, 1), 0.3)], axis=2
+    )
     policy = OrcaPolicy()
     batch = policy.act(Observation(robots, humans, 0.25)).velocities
     for i in range(4):

@@ -173,6 +173,7 @@ class A2CMPConfig:
     il_episodes: int = 3000  # |D|, demonstrations by the trained DVL
     il_epochs: int = 50
     il_lr: float = 0.01
+    il_optimizer: str = "sgd"  # sgd (momentum 0.9) | adam, for imitation; the paper gives only the rate
     imitation: bool = True  # False gives the ablation "A2CMP without IL"
     rl_episodes: int = 10000  # M
     lr: float = 0.001
@@ -194,6 +195,7 @@ class A2CMPConfig:
             "needs two positive sizes",
         )
         _choice(self.frame, "a2cmp.frame", ("robot_centric", "world"))
+        _choice(self.il_optimizer, "a2cmp.il_optimizer", ("adam", "sgd"))
         for key in (
             "il_epochs",
             "batch_size",

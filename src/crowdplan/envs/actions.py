@@ -57,3 +57,9 @@ class ActionSet:
         if np.any((idx < 0) | (idx >= self.n)):
             raise ActionError(f"action index {index!r} is outside the action set [0, {self.n - 1}]")
         return self._unit[idx] * np.asarray(v_pref, dtype=float)[..., None]
+
+    def nearest(self, velocities: np.ndarray, v_pref: float | np.ndarray = 1.0) -> np.ndarray:
+        """Index of the action closest to each velocity (..., 2): labels for imitating another policy."""
+        v = np.asarray(velocities, dtype=float) / np.asarray(v_pref, dtype=float)[..., None]
+        d = ((v[..., None, :] - self._unit) ** 2).sum(-1)
+        return np.argmin(d, axis=-1)

@@ -1,4 +1,11 @@
-"""A2CMP's robot policy: the actor's softmax over the 81 action labels (paper §IV.A)."""
+"""A2CMP's robot policy: the actor's softmax over the 81 action labels (paper §IV.A).
+
+In the robot-centred frame (the default) the actor sees the state rotated so
+that the goal lies along +x, so its action labels must live in that frame too:
+label k means "heading k 2pi/16 relative to the direction of the goal". The
+policy rotates the chosen velocity back to the world. In the world frame the
+labels are the world-frame action set, as in the env.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +15,7 @@ import torch
 from crowdplan import types as T
 from crowdplan.envs.actions import ActionSet
 from crowdplan.policies.base import Observation, PolicyOutput, check_crowd_size
-from crowdplan.policies.features import joint_state
+from crowdplan.policies.features import goal_angle, joint_state, rotate_vectors
 from crowdplan.policies.networks import ActorCritic
 
 
@@ -47,5 +54,16 @@ class A2CMPPolicy:
     def act(self, obs: Observation, rng: np.random.Generator) -> PolicyOutput:
         probs, value = self.distribution(obs)
         idx = sample_categorical(probs, rng) if self.mode == "sample" else np.argmax(probs, axis=1)
-        vel = self.actions.to_velocity(idx, obs.robot[:, T.R_VPREF])
-        return PolicyOutput(velocities=vel, action_index=idx, extras={"action_probs": probs, "value": value})
+        vel = self.to_world(self.actions.to_velocity(idx, obs.robot[:, T.R_VPREF]), obs.robot)
+        frame = goal_angle(obs.robot) if self.frame == "robot_centric" else np.zeros(len(idx))
+        extras = {"action_probs": probs, "value": value, "action_frame_rad": frame}
+        return PolicyOutput(velocities=vel, action_index=idx, extras=extras)
+
+    def to_world(self, vel: np.ndarray, robot: np.ndarray) -> np.ndarray:
+        """Velocities of the policy's action frame (..., 2) in the world frame."""
+        return rotate_vectors(vel, goal_angle(robot)) if self.frame == "robot_centric" else vel
+
+    def labels(self, vel_world: np.ndarray, robot: np.ndarray) -> np.ndarray:
+        """The policy's action labels nearest to world-frame velocities (imitation targets)."""
+        vel = rotate_vectors(vel_world, -goal_angle(robot)) if self.frame == "robot_centric" else vel_world
+        return self.actions.nearest(vel, robot[..., T.R_VPREF])

@@ -86,6 +86,17 @@ def joint_state(robot: np.ndarray, humans: np.ndarray, frame: str = "robot_centr
     return np.concatenate([out_r, out_h.reshape(*out_h.shape[:-2], -1)], axis=-1)
 
 
+def goal_angle(robot: np.ndarray) -> np.ndarray:
+    """Direction of the goal seen from the robot: the rotation of the robot-centred frame."""
+    return np.arctan2(robot[..., T.R_GY] - robot[..., T.R_PY], robot[..., T.R_GX] - robot[..., T.R_PX])
+
+
+def rotate_vectors(v: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rotate 2-vectors (..., 2) counter-clockwise by ``angle`` (...)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.stack([v[..., 0] * c - v[..., 1] * s, v[..., 0] * s + v[..., 1] * c], axis=-1)
+
+
 def _wrap(angle: np.ndarray) -> np.ndarray:
     return (angle + np.pi) % (2.0 * np.pi) - np.pi
 

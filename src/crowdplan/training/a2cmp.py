@@ -103,11 +103,17 @@ class A2CMPTrainer:
         bar.close()
         if not recs:
             raise RuntimeError("the DVL teacher produced no qualified episode (all timed out); train it longer")
-        if any((r.action_index < 0).any() for r in recs):
-            raise ValueError("the teacher must act in the discrete action set (DVL does; ORCA does not)")
-        data = demonstration_arrays(recs, self._encode, cfg)
+        # Labels come from the teacher's velocities, expressed in the actor's action frame.
+        data = demonstration_arrays(recs, self._encode, cfg, label=self.policy().labels)
         hist = imitate_actor_critic(
-            self.learner, data, self.ac.il_epochs, self.ac.il_lr, self.ac.batch_size, self.ac.critic_coef, self.rng
+            self.learner,
+            self.ac.il_optimizer,
+            data,
+            self.ac.il_epochs,
+            self.ac.il_lr,
+            self.ac.batch_size,
+            self.ac.critic_coef,
+            self.rng,
         )
         self.behaviour.load_state_dict(self.learner.state_dict())
         succ = sum(r.outcome.name == "SUCCESS" for r in recs)

@@ -28,13 +28,19 @@ def collect_demonstrations(
     return [r for r in recs if qualified(r)]
 
 
-def demonstration_arrays(recs: list[EpisodeRecord], encode: Callable, cfg: Config) -> dict[str, np.ndarray]:
-    """States, action labels and discounted-return value targets of the demonstrations."""
+def demonstration_arrays(
+    recs: list[EpisodeRecord], encode: Callable, cfg: Config, label: Callable | None = None
+) -> dict[str, np.ndarray]:
+    """States, action labels and discounted-return value targets of the demonstrations.
+
+    ``label(velocities, robot_states)`` maps the teacher's world-frame velocities to the
+    student's action labels; without it the teacher's own action indices are used.
+    """
     states, actions, values = [], [], []
     for r in recs:
         gamma = float(step_discount(cfg.reward, r.time_step_s, r.robot[0, R_VPREF]))
         states.append(encode(r.robot[:-1], r.humans[:-1]))
-        actions.append(r.action_index)
+        actions.append(label(r.velocities, r.robot[:-1]) if label is not None else r.action_index)
         values.append(discounted_returns(r.rewards, gamma))
     return {
         "state": np.concatenate(states).astype(np.float32),
@@ -71,6 +77,7 @@ def imitate_value(
 
 def imitate_actor_critic(
     net,
+    optimizer: str,
     data: dict[str, np.ndarray],
     epochs: int,
     lr: float,
@@ -79,7 +86,10 @@ def imitate_actor_critic(
     rng: np.random.Generator,
 ) -> list[dict]:
     """Actor learns the demonstrator's action labels (cross-entropy), critic learns discounted returns (MSE)."""
-    opt = torch.optim.SGD(net.parameters(), lr=lr, momentum=0.9)
+    if optimizer == "adam":
+        opt = torch.optim.Adam(net.parameters(), lr=lr)
+    else:
+        opt = torch.optim.SGD(net.parameters(), lr=lr, momentum=0.9)
     x = torch.from_numpy(data["state"])
     a = torch.from_numpy(data["action"])
     y = torch.from_numpy(data["value"])

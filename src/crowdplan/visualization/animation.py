@@ -168,6 +168,9 @@ class _Frames:
         lo, hi = (0.0, float(v.max())) if self.overlay == "action_probs" else (float(v.min()), float(v.max()))
         hi = hi if hi > lo else lo + 1e-9
         self.mesh.set_array(v[1:].reshape(len(a.headings), len(a.speed_fractions)).T.ravel())
+        # Policies whose labels are relative to a rotating frame (A2CMP's goal frame) record its angle.
+        frame = self.rec.extras.get("action_frame_rad")
+        self.pax.set_theta_offset(float(frame[d]) if frame is not None else 0.0)
         self.stop.set_array(np.full(32, v[0]))
         for m in (self.mesh, self.stop):
             m.set_clim(lo, hi)
