@@ -40,3 +40,36 @@ def test_advantage_is_not_differentiated_through_the_policy_term():
     assert values.grad is None or float(values.grad.abs().sum()) == 0.0  # only the critic term moves V
     # d/dlogits of -log softmax_1 * A with A = 1: softmax - onehot = (1/3, -2/3, 1/3)
     np.testing.assert_allclose(logits.grad.numpy()[0], [1 / 3, -2 / 3, 1 / 3], rtol=1e-6)
+
+
+def test_ratio_loss_matches_eq25_gradient_on_fresh_data_and_is_bounded():
+    torch.manual_seed(0)
+    logits = torch.randn(6, 5)
+    actions = torch.tensor([0, 1, 2, 3, 4, 0])
+    targets, values = torch.randn(6), torch.randn(6)
+    mu = torch.softmax(logits, -1).gather(-1, actions[:, None]).squeeze(-1)  # data from the current policy
+    grads = []
+    for behaviour in (None, mu):
+        lg = logits.clone().requires_grad_(True)
+        out = a2cmp_losses(lg, values, actions, targets, 0.0, 0.0, behaviour_probs=behaviour, ratio_clip=2.0)
+        out["policy"].backward()
+        grads.append(lg.grad)
+    torch.testing.assert_close(grads[0], grads[1])
+    # Negative advantage on a stale action: the log loss is unbounded below, the ratio loss is not.
+    lg = torch.tensor([[-30.0, 0.0]])
+    stale = dict(values=torch.tensor([0.0]), actions=torch.tensor([0]), targets=torch.tensor([-1.0]))
+    log_loss = a2cmp_losses(lg, stale["values"], stale["actions"], stale["targets"], 0.0, 0.0)["policy"]
+    ratio_loss = a2cmp_losses(lg, stale["values"], stale["actions"], stale["targets"], 0.0, 0.0,
+                              behaviour_probs=torch.tensor([0.5]))["policy"]
+    assert log_loss.item() < -29.0
+    assert 0.0 <= ratio_loss.item() < 1e-12
+
+
+def test_normalized_advantage_has_zero_mean_unit_std_in_the_policy_term():
+    logits = torch.zeros(4, 2)  # log pi = -ln 2 everywhere
+    actions = torch.tensor([0, 1, 0, 1])
+    targets = torch.tensor([1.0, 2.0, 3.0, 4.0])
+    out = a2cmp_losses(logits, torch.zeros(4), actions, targets, 0.0, 0.0, normalize_advantage=True)
+    # mean(-log pi * A_hat) with mean(A_hat) = 0 is 0; the critic still sees the raw advantage
+    assert abs(out["policy"].item()) < 1e-6
+    assert out["critic"].item() == pytest.approx(np.mean([1.0, 4.0, 9.0, 16.0]))

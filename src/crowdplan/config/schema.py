@@ -184,6 +184,9 @@ class A2CMPConfig:
     entropy_coef: float = 0.01  # beta
     critic_coef: float = 0.5  # lambda
     frame: str = "robot_centric"  # robot_centric | world: input normalisation (docs/paper-choices.md)
+    policy_loss: str = "ratio"  # ratio: -min(pi/mu, clip) A, bounded on replayed data | log: Eq. 25 literally
+    ratio_clip: float = 2.0  # truncation of pi/mu in the ratio loss
+    normalize_advantage: bool = True  # standardise A per minibatch (common A2C practice, not in the paper)
     validation_every: int = 1000
     validation_cases: int = 100
     checkpoint_every: int = 500
@@ -196,6 +199,8 @@ class A2CMPConfig:
         )
         _choice(self.frame, "a2cmp.frame", ("robot_centric", "world"))
         _choice(self.il_optimizer, "a2cmp.il_optimizer", ("adam", "sgd"))
+        _choice(self.policy_loss, "a2cmp.policy_loss", ("ratio", "log"))
+        _check(self.ratio_clip > 0, "a2cmp.ratio_clip", "must be positive")
         for key in (
             "il_epochs",
             "batch_size",

@@ -75,6 +75,7 @@ class A2CMPTrainer:
                 "state": ((d,), "float32"),
                 "action": ((), "int64"),
                 "target": ((), "float32"),
+                "behaviour_prob": ((), "float32"),
             },
         )
         self.rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 21]))
@@ -132,7 +133,10 @@ class A2CMPTrainer:
         with torch.no_grad():
             _, v_next = self.learner(torch.from_numpy(tr["next_state"]))
         target = td_targets(tr["reward"], v_next.numpy(), tr["done"], tr["discount"])
-        self.memory.push(state=tr["state"], action=tr["action"], target=target.astype(np.float32))
+        # mu(a|s): the probability the acting network gave each action (for the ratio loss).
+        mu = rec.extras["action_probs"][np.arange(rec.steps), rec.action_index]
+        self.memory.push(state=tr["state"], action=tr["action"], target=target.astype(np.float32),
+                         behaviour_prob=mu.astype(np.float32))
 
     def optimise(self) -> dict[str, float]:
         """Lines 16-26: N minibatches of L, Eqs. 21-26."""
@@ -149,6 +153,9 @@ class A2CMPTrainer:
                 torch.from_numpy(b["target"]),
                 self.ac.entropy_coef,
                 self.ac.critic_coef,
+                behaviour_probs=torch.from_numpy(b["behaviour_prob"]) if self.ac.policy_loss == "ratio" else None,
+                ratio_clip=self.ac.ratio_clip,
+                normalize_advantage=self.ac.normalize_advantage,
             )
             self.optimizer.zero_grad()
             losses["total"].backward()

@@ -29,24 +29,44 @@ def a2cmp_losses(
     targets: torch.Tensor,
     entropy_coef: float,
     critic_coef: float,
+    behaviour_probs: torch.Tensor | None = None,
+    ratio_clip: float = 1.0,
+    normalize_advantage: bool = False,
 ) -> dict[str, torch.Tensor]:
-    """Eqs. 21-26 on a minibatch.
+    """Eqs. 21-26 on a minibatch drawn from the replay memory.
 
     A = V(s) - V'(s) with V(s) the stored target (Eq. 21); critic loss A^2 (Eq. 22);
-    policy loss -log pi(a|s) A - beta H(pi(s)) with A held constant (Eq. 23-25,
-    as a loss to minimise); total L_pi + lambda L_v (Eq. 26). All are means over
-    the minibatch.
+    total L_pi + lambda L_v (Eq. 26); means over the minibatch.
+
+    Policy term. Without ``behaviour_probs`` it is Eq. 25 literally,
+    ``-log pi(a|s) A - beta H``. Replayed actions come from older policies, and
+    for them that loss is unbounded: it can drive pi(a|s) of every replayed
+    action with A < 0 to zero, which collapses the policy. With
+    ``behaviour_probs`` mu(a|s) (the probability the acting network gave the
+    action) the term is Eq. 23's objective pi(a|s) A, taken relative to mu:
+    ``-min(pi/mu, ratio_clip) A - beta H``. Its gradient at pi = mu is exactly
+    Eq. 25's, and it is bounded, since the ratio cannot fall below 0 and stops
+    pushing once it exceeds ``ratio_clip``.
     """
     advantage = targets - values
     log_probs = F.log_softmax(logits, dim=-1)
     entropy = -(log_probs.exp() * log_probs).sum(-1)
     chosen = log_probs.gather(-1, actions.long().unsqueeze(-1)).squeeze(-1)
-    policy_loss = -(chosen * advantage.detach()).mean() - entropy_coef * entropy.mean()
+    adv = advantage.detach()
+    if normalize_advantage and adv.numel() > 1:
+        # A common A2C/PPO practice (not in the paper): removes the bias of a miscalibrated critic.
+        adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+    if behaviour_probs is None:
+        surrogate = chosen * adv
+    else:
+        ratio = torch.exp(chosen - torch.log(behaviour_probs.clamp_min(1e-8)))
+        surrogate = torch.clamp(ratio, max=ratio_clip) * adv
+    policy_loss = -surrogate.mean() - entropy_coef * entropy.mean()
     critic_loss = advantage.pow(2).mean()
     return {
         "total": policy_loss + critic_coef * critic_loss,
         "policy": policy_loss,
         "critic": critic_loss,
         "entropy": entropy.mean(),
-        "advantage": advantage.detach().mean(),
+        "advantage": adv.mean(),
     }
