@@ -63,3 +63,18 @@ def test_robot_centric_labels_are_relative_to_the_goal_direction():
         idx = np.arange(actions.n)
         world = pol.to_world(actions.to_velocity(idx, 1.0), np.repeat(robot, actions.n, 0))
         np.testing.assert_array_equal(pol.labels(world, np.repeat(robot, actions.n, 0)), idx)
+
+
+def test_frozen_numpy_path_matches_torch():
+    torch.manual_seed(1)
+    net = ActorCritic(9 + 5 * 2)
+    rng = np.random.default_rng(0)
+    robot = np.column_stack(
+        [rng.normal(size=(7, 4)), np.full(7, 0.3), rng.normal(size=(7, 2)), np.ones(7), np.zeros(7)]
+    )
+    humans = np.concatenate([rng.normal(size=(7, 2, 4)), np.full((7, 2, 1), 0.3)], axis=-1)
+    obs = Observation(robot, humans, 0.25)
+    p_torch, v_torch = A2CMPPolicy(net, ActionSet()).distribution(obs)
+    p_np, v_np = A2CMPPolicy(net, ActionSet()).freeze().distribution(obs)
+    np.testing.assert_allclose(p_np, p_torch, atol=1e-5)
+    np.testing.assert_allclose(v_np, v_torch, atol=1e-5)

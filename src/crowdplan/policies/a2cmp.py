@@ -41,11 +41,43 @@ class A2CMPPolicy:
         self.frame = frame
         self.mode = mode
         self.n_humans = (net.input_dim - T.ROBOT_DIM) // T.HUMAN_DIM
+        self._frozen: list[np.ndarray] | None = None
+
+    def freeze(self) -> A2CMPPolicy:
+        """Act from a numpy copy of the weights (for trained models that no longer change).
+
+        At batch size 1 PyTorch's per-call overhead is most of a decision's cost; the
+        same four matrix products in numpy take a fraction of it.
+        """
+        n = self.net
+        self._frozen = [
+            p.detach().numpy().astype(np.float32).T.copy() if p.dim() == 2 else p.detach().numpy().astype(np.float32)
+            for p in (
+                n.linear1.weight,
+                n.linear1.bias,
+                n.linear2.weight,
+                n.linear2.bias,
+                n.actor.weight,
+                n.actor.bias,
+                n.critic.weight,
+                n.critic.bias,
+            )
+        ]
+        return self
 
     def distribution(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
         """Action probabilities (B, K) and state values (B,)."""
         check_crowd_size(obs, self.n_humans, "A2CMP")
-        x = torch.from_numpy(joint_state(obs.robot, obs.humans, self.frame).astype(np.float32))
+        x = joint_state(obs.robot, obs.humans, self.frame).astype(np.float32)
+        if self._frozen is not None:
+            w1, b1, w2, b2, wa, ba, wc, bc = self._frozen
+            z = np.maximum(np.maximum(x @ w1 + b1, 0.0) @ w2 + b2, 0.0)
+            logits = (z @ wa + ba).astype(np.float64)
+            logits -= logits.max(axis=1, keepdims=True)
+            probs = np.exp(logits)
+            probs /= probs.sum(axis=1, keepdims=True)
+            return probs, (z @ wc + bc)[:, 0].astype(np.float64)
+        x = torch.from_numpy(x)
         with torch.inference_mode():
             logits, value = self.net(x)
             probs = torch.softmax(logits.double(), dim=-1).numpy()

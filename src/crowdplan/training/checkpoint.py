@@ -39,6 +39,9 @@ def save_checkpoint(path: str | Path, tensors: dict[str, torch.Tensor], meta: di
     os.close(fd)
     try:
         save_file(clean, tmp, metadata=header)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual permissions
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -164,7 +167,7 @@ def load_policy(name: str, model: str | Path | None = None, mode: str = "greedy"
 
             net = ActorCritic(meta["input_dim"], actions.n, tuple(meta["hidden_sizes"]))
             net.load_state_dict(unprefixed("model.", tensors))
-            policy = A2CMPPolicy(net.eval(), actions, cfg.a2cmp.frame, mode=mode)
+            policy = A2CMPPolicy(net.eval(), actions, cfg.a2cmp.frame, mode=mode).freeze()
     except (KeyError, RuntimeError) as err:
         raise CheckpointError(
             f"checkpoint {str(path)!r} does not match the {name} network: {str(err).splitlines()[0]}"
