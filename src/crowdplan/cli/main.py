@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
-import argparse
-import importlib
-import sys
+import os
+
+# crowdplan's networks and matrices are tiny: BLAS and OpenMP threads only add overhead and
+# contention (a DVL decision took 1.9 ms with two OpenBLAS threads, 0.3 ms with one). Set before
+# numpy or torch is imported; an explicit setting in the environment wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import importlib  # noqa: E402
+import sys  # noqa: E402
 
 # Subcommand modules under crowdplan.cli; each has add_parser(sub) that sets ``func``.
 COMMANDS = ("evaluate", "train", "reproduce", "demo", "render", "plot", "report", "ship")
