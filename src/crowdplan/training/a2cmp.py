@@ -14,7 +14,6 @@ With ``a2cmp.imitation = false`` the IL phase is skipped (the paper's ablation).
 from __future__ import annotations
 
 import copy
-import time
 from pathlib import Path
 
 import numpy as np
@@ -30,23 +29,22 @@ from crowdplan.policies.networks import ActorCritic
 from crowdplan.rollout import Case, run_episodes
 from crowdplan.training import checkpoint as ckpt
 from crowdplan.training.common import (
-    better,
     episode_metrics,
     progress_bar,
     qualified,
     setup_threads,
     stream_seed,
     transitions,
-    validate,
 )
 from crowdplan.training.imitation import collect_demonstrations, demonstration_arrays, imitate_actor_critic
+from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import a2cmp_losses, td_targets
 from crowdplan.training.memory import ReplayMemory
-from crowdplan.training.runs import MetricsWriter, prepare_run_dir
+from crowdplan.training.runs import prepare_run_dir
 from crowdplan.types import joint_state_dim
 
 
-class A2CMPTrainer:
+class A2CMPTrainer(TrainingLoop):
     """Algorithm 3. ``teacher`` is the trained DVL policy that provides demonstrations D."""
 
     def __init__(
@@ -59,6 +57,7 @@ class A2CMPTrainer:
         progress: bool = True,
     ) -> None:
         self.cfg, self.ac = cfg, cfg.a2cmp
+        self.schedule, self.label = cfg.a2cmp, "a2cmp"
         algo = "a2cmp" if self.ac.imitation else "a2cmp_noil"
         self.run_dir = prepare_run_dir(run_dir, cfg, algo, resume, overwrite)
         self.teacher = teacher
@@ -135,8 +134,12 @@ class A2CMPTrainer:
         target = td_targets(tr["reward"], v_next.numpy(), tr["done"], tr["discount"])
         # mu(a|s): the probability the acting network gave each action (for the ratio loss).
         mu = rec.extras["action_probs"][np.arange(rec.steps), rec.action_index]
-        self.memory.push(state=tr["state"], action=tr["action"], target=target.astype(np.float32),
-                         behaviour_prob=mu.astype(np.float32))
+        self.memory.push(
+            state=tr["state"],
+            action=tr["action"],
+            target=target.astype(np.float32),
+            behaviour_prob=mu.astype(np.float32),
+        )
 
     def optimise(self) -> dict[str, float]:
         """Lines 16-26: N minibatches of L, Eqs. 21-26."""
@@ -163,58 +166,22 @@ class A2CMPTrainer:
             out = {f"losses/{k}": float(v.item()) for k, v in losses.items()}
         return out
 
-    def train(self) -> Path:
-        """Run (or finish) every phase; returns the path of the best checkpoint."""
-        t0 = time.perf_counter() - self.elapsed_s
-        if self.stage == "il":
-            self.imitation()
-        metrics = MetricsWriter(self.run_dir / "metrics.jsonl", keep_until_episode=self.episode)
-        val_log = MetricsWriter(self.run_dir / "validation.jsonl", keep_until_episode=self.episode or -1)
-        if self.episode == 0 and self.ac.validation_cases:
-            self._validate(val_log)  # the imitation-only model competes for "best" too
-        bar = progress_bar(self.ac.rl_episodes, self.episode, "a2cmp reinforcement learning", self.progress)
-        try:
-            while self.episode < self.ac.rl_episodes:
-                acting = self.policy("sample", self.behaviour)
-                rec = run_episodes(self.cfg, acting, [Case("train", self.episode, self.stream)], self.rng)[0]
-                if qualified(rec):
-                    self.store(rec)
-                losses = self.optimise()
-                self.episode += 1
-                metrics.write(episode_metrics(rec, self.episode, self.cfg, **losses))
-                bar.update(1)
-                self._periodic(metrics, val_log)
-        finally:
-            bar.close()
-            self.elapsed_s = time.perf_counter() - t0
-            metrics.close()
-            val_log.close()
-        self.stage = "done"
-        self._save("last")
-        best = self.run_dir / "checkpoints" / "best.safetensors"
-        if not best.is_file():
-            self._save("best")
-        return best
+    def rl_episodes(self):
+        """Algorithm 3 lines 6-26: one episode by the behaviour network, then N minibatches."""
+        acting = self.policy("sample", self.behaviour)
+        rec = run_episodes(self.cfg, acting, [Case("train", self.episode, self.stream)], self.rng)[0]
+        if qualified(rec):
+            self.store(rec)
+        losses = self.optimise()
+        self.episode += 1
+        yield episode_metrics(rec, self.episode, self.cfg, **losses)
 
-    def _validate(self, val_log: MetricsWriter) -> None:
-        """Greedy validation; the best model so far (by success, then return) is kept."""
-        summary = validate(self.cfg, self.policy("greedy"), self.ac.validation_cases)
-        val_log.write({"episode": self.episode, **summary})
-        val_log.flush()
-        if better(summary, self.best):
-            self.best = summary
-            self._save("best")
-
-    def _periodic(self, metrics: MetricsWriter, val_log: MetricsWriter) -> None:
-        ac = self.ac
-        if self.episode % ac.sync_every_episodes == 0:
+    def sync(self) -> None:
+        if self.episode % self.ac.sync_every_episodes == 0:
             self.behaviour.load_state_dict(self.learner.state_dict())  # line 27
-        if ac.validation_cases and self.episode % ac.validation_every == 0:
-            self._validate(val_log)
-        if self.episode % ac.checkpoint_every == 0:
-            metrics.flush()
-            val_log.flush()
-            self._save("last")
+
+    def greedy_policy(self) -> A2CMPPolicy:
+        return self.policy("greedy")
 
     # -- checkpoints -------------------------------------------------------------------------
     def _save(self, which: str) -> None:

@@ -10,7 +10,6 @@ as in CrowdNav.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -27,19 +26,18 @@ from crowdplan.policies.orca import OrcaPolicy
 from crowdplan.rollout import Case, run_episodes
 from crowdplan.training import checkpoint as ckpt
 from crowdplan.training.common import (
-    better,
     episode_metrics,
     progress_bar,
     qualified,
     setup_threads,
     stream_seed,
     transitions,
-    validate,
 )
 from crowdplan.training.imitation import collect_demonstrations, imitate_value
+from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import td_targets
 from crowdplan.training.memory import ReplayMemory
-from crowdplan.training.runs import MetricsWriter, prepare_run_dir, read_jsonl
+from crowdplan.training.runs import prepare_run_dir, read_jsonl
 
 
 def epsilon_at(episode: int, start: float, end: float, decay_episodes: int) -> float:
@@ -49,13 +47,14 @@ def epsilon_at(episode: int, start: float, end: float, decay_episodes: int) -> f
     return start + (end - start) * episode / decay_episodes
 
 
-class DVLTrainer:
+class DVLTrainer(TrainingLoop):
     """Algorithm 1. Build with a config and a run folder, then call :meth:`train`."""
 
     def __init__(
         self, cfg: Config, run_dir: str | Path, resume: bool = False, overwrite: bool = False, progress: bool = True
     ) -> None:
         self.cfg, self.dc = cfg, cfg.dvl
+        self.schedule, self.label = cfg.dvl, "dvl"
         self.run_dir = prepare_run_dir(run_dir, cfg, "dvl", resume, overwrite)
         self.progress = progress
         setup_threads(cfg.seed)
@@ -130,67 +129,27 @@ class DVLTrainer:
             total += self.model.sgd_mse_step(b["state"], y, self.dc.rl_lr, self.dc.momentum)
         return total / max(n_batches, 1)
 
-    def train(self) -> Path:
-        """Run (or finish) every phase; returns the path of the best checkpoint."""
-        t0 = time.perf_counter() - self.elapsed_s
-        if self.stage == "il":
-            self.imitation()
-        metrics = MetricsWriter(self.run_dir / "metrics.jsonl", keep_until_episode=self.episode)
-        val_log = MetricsWriter(self.run_dir / "validation.jsonl", keep_until_episode=self.episode or -1)
-        if self.episode == 0 and self.dc.validation_cases:
-            self._validate(val_log)  # the imitation-only model competes for "best" too
+    def rl_episodes(self):
+        """Algorithm 1 lines 5-12 for ``parallel_episodes`` episodes at once (1 by default)."""
         dc, cfg = self.dc, self.cfg
-        bar = progress_bar(dc.rl_episodes, self.episode, "dvl reinforcement learning", self.progress)
+        k = min(dc.parallel_episodes, dc.rl_episodes - self.episode)
+        eps = epsilon_at(self.episode, dc.epsilon_start, dc.epsilon_end, dc.epsilon_decay_episodes)
+        explorer = EpsilonGreedy(self.policy(), self.actions, eps)
         seed = stream_seed(cfg.seed, "dvl_rl")
-        try:
-            while self.episode < dc.rl_episodes:
-                k = min(dc.parallel_episodes, dc.rl_episodes - self.episode)
-                eps = epsilon_at(self.episode, dc.epsilon_start, dc.epsilon_end, dc.epsilon_decay_episodes)
-                explorer = EpsilonGreedy(self.policy(), self.actions, eps)
-                recs = run_episodes(
-                    cfg, explorer, [Case("train", self.episode + j, seed) for j in range(k)], self.rng, batch_size=k
-                )
-                for rec in recs:
-                    if qualified(rec):
-                        self.memory.push(**transitions(rec, self._encode, cfg))
-                    loss = self.optimise(dc.batches_per_episode)
-                    self.episode += 1
-                    metrics.write(
-                        episode_metrics(rec, self.episode, cfg, **{"train/epsilon": eps, "losses/value": loss})
-                    )
-                    bar.update(1)
-                    self._periodic(metrics, val_log)
-        finally:
-            bar.close()
-            self.elapsed_s = time.perf_counter() - t0
-            metrics.close()
-            val_log.close()
-        self.stage = "done"
-        self._save("last")
-        best = self.run_dir / "checkpoints" / "best.safetensors"
-        if not best.is_file():
-            self._save("best")
-        return best
+        cases = [Case("train", self.episode + j, seed) for j in range(k)]
+        for rec in run_episodes(cfg, explorer, cases, self.rng, batch_size=k):
+            if qualified(rec):
+                self.memory.push(**transitions(rec, self._encode, cfg))
+            loss = self.optimise(dc.batches_per_episode)
+            self.episode += 1
+            yield episode_metrics(rec, self.episode, cfg, **{"train/epsilon": eps, "losses/value": loss})
 
-    def _validate(self, val_log: MetricsWriter) -> None:
-        """Greedy validation; the best model so far (by success, then return) is kept."""
-        summary = validate(self.cfg, self.policy(), self.dc.validation_cases)
-        val_log.write({"episode": self.episode, **summary})
-        val_log.flush()
-        if better(summary, self.best):
-            self.best = summary
-            self._save("best")
+    def sync(self) -> None:
+        if self.episode % self.dc.target_update_episodes == 0:
+            self.target.copy_from(self.model)  # line 13
 
-    def _periodic(self, metrics: MetricsWriter, val_log: MetricsWriter) -> None:
-        dc = self.dc
-        if self.episode % dc.target_update_episodes == 0:
-            self.target.copy_from(self.model)
-        if dc.validation_cases and self.episode % dc.validation_every == 0:
-            self._validate(val_log)
-        if self.episode % dc.checkpoint_every == 0:
-            metrics.flush()
-            val_log.flush()
-            self._save("last")
+    def greedy_policy(self) -> DVLPolicy:
+        return self.policy()
 
     # -- checkpoints -------------------------------------------------------------------------
     def _save(self, which: str) -> None:
