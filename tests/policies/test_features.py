@@ -40,3 +40,12 @@ def test_features_are_invariant_to_rotating_the_whole_scene():
     np.testing.assert_allclose(joint_state(robot, humans)[keep], joint_state(r2, h2)[keep], atol=1e-9)
     v1, v2 = value_features(robot, humans), value_features(r2, h2)
     np.testing.assert_allclose(np.delete(v1, 2), np.delete(v2, 2), atol=1e-9)
+
+
+def test_heading_feature_can_be_zeroed_for_holonomic_robots():
+    robot = _robot(0.0, 0.0, 4.0, 0.0, 0.0, 1.0)
+    robot[T.R_THETA] = 1.0
+    humans = np.array([[1.0, 1.0, 0.0, 0.0, 0.3]])
+    with_heading, without = value_features(robot, humans), value_features(robot, humans, heading=False)
+    assert with_heading[2] == 1.0 and without[2] == 0.0
+    np.testing.assert_array_equal(np.delete(with_heading, 2), np.delete(without, 2))

@@ -122,6 +122,7 @@ class DVLConfig:
     """Deep V-learning (Algorithm 1; CrowdNav's CADRL training schedule)."""
 
     hidden_sizes: tuple[int, ...] = (150, 100, 100)
+    heading_feature: bool = True  # feed the robot's heading; CrowdNav zeroes it for holonomic robots
     il_episodes: int = 3000
     il_epochs: int = 50
     il_lr: float = 0.01

@@ -61,11 +61,14 @@ class DVLPolicy:
 
     name = "dvl"
 
-    def __init__(self, value_net: MLP, actions: ActionSet, reward_cfg: RewardConfig, sim_cfg: SimConfig) -> None:
+    def __init__(
+        self, value_net: MLP, actions: ActionSet, reward_cfg: RewardConfig, sim_cfg: SimConfig, heading: bool = True
+    ) -> None:
         self.value_net = value_net
         self.actions = actions
         self.reward_cfg = reward_cfg
         self.discomfort_dist_m = sim_cfg.discomfort_dist_m
+        self.heading = heading
         self.n_humans = (value_net.input_dim - len(SELF_FEATURES)) // len(HUMAN_FEATURES)
 
     def action_values(self, obs: Observation) -> np.ndarray:
@@ -82,7 +85,7 @@ class DVLPolicy:
         r = total_reward(reward_terms(self.reward_cfg, dmin, collision, reached, no, self.discomfort_dist_m, dt))
         k = nxt.shape[1]
         hum = np.broadcast_to(nxt_h[:, None], (nxt_h.shape[0], k, *nxt_h.shape[1:]))
-        v = self.value_net(value_features(nxt, hum).astype(np.float32)).astype(np.float64)
+        v = self.value_net(value_features(nxt, hum, self.heading).astype(np.float32)).astype(np.float64)
         gamma = step_discount(self.reward_cfg, dt, obs.robot[:, T.R_VPREF])[:, None]
         return r + gamma * v * ~(collision | reached)
 

@@ -34,13 +34,15 @@ def nearest_first(robot: np.ndarray, humans: np.ndarray) -> np.ndarray:
     return np.argsort(d, axis=-1, kind="stable")
 
 
-def value_features(robot: np.ndarray, humans: np.ndarray) -> np.ndarray:
-    """DVL input: 6 rotated robot features + 7 per human, nearest first. Shape (..., 6 + 7N)."""
+def value_features(robot: np.ndarray, humans: np.ndarray, heading: bool = True) -> np.ndarray:
+    """DVL input: 6 rotated robot features + 7 per human, nearest first. Shape (..., 6 + 7N).
+
+    ``heading=False`` zeroes the robot's heading feature, as CrowdNav does for holonomic robots.
+    """
     c, s, dg, rot = _frame(robot)
     vx, vy = _rotate(robot[..., T.R_VX], robot[..., T.R_VY], c, s)
-    self_f = np.stack(
-        [dg, robot[..., T.R_VPREF], _wrap(robot[..., T.R_THETA] - rot), robot[..., T.R_RADIUS], vx, vy], axis=-1
-    )
+    theta = _wrap(robot[..., T.R_THETA] - rot) if heading else np.zeros_like(dg)
+    self_f = np.stack([dg, robot[..., T.R_VPREF], theta, robot[..., T.R_RADIUS], vx, vy], axis=-1)
     if humans.shape[-2] == 0:
         return self_f
     order = nearest_first(robot, humans)

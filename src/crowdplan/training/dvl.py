@@ -82,10 +82,10 @@ class DVLTrainer(TrainingLoop):
 
     # -- policy views ------------------------------------------------------------------------
     def policy(self) -> DVLPolicy:
-        return DVLPolicy(self.model, self.actions, self.cfg.reward, self.cfg.sim)
+        return DVLPolicy(self.model, self.actions, self.cfg.reward, self.cfg.sim, self.dc.heading_feature)
 
     def _encode(self, robot, humans):
-        return value_features(robot, humans)
+        return value_features(robot, humans, self.dc.heading_feature)
 
     # -- phases ------------------------------------------------------------------------------
     def imitation(self) -> None:
