@@ -37,7 +37,7 @@ from crowdplan.training.imitation import collect_demonstrations, imitate_value
 from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import td_targets
 from crowdplan.training.memory import ReplayMemory
-from crowdplan.training.runs import prepare_run_dir, read_jsonl
+from crowdplan.training.runs import prepare_run_dir
 
 
 def epsilon_at(episode: int, start: float, end: float, decay_episodes: int) -> float:
@@ -193,7 +193,3 @@ class DVLTrainer(TrainingLoop):
         self.episode, self.stage, self.best = meta["episode"], meta["stage"], meta["best_validation"]
         self.elapsed_s = meta.get("elapsed_s", 0.0)
         self.il_summary = meta.get("il_summary")
-
-
-def validation_history(run_dir: str | Path) -> list[dict]:
-    return read_jsonl(Path(run_dir) / "validation.jsonl")
