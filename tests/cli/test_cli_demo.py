@@ -21,6 +21,6 @@ def test_demo_runs_on_shipped_weights(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "a2cmp" in text and "dvl" in text and "orca" in text
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary) == {"orca", "dvl", "a2cmp"} and summary["a2cmp"]["episodes"] == 3
+    assert set(summary) == {"orca", "straight", "dvl", "a2cmp"} and summary["a2cmp"]["episodes"] == 3
     assert (out / "trajectories.png").stat().st_size > 10_000
     assert (out / "a2cmp.gif").stat().st_size > 10_000

@@ -49,7 +49,7 @@ def test_quick_reproduce_writes_every_artefact_and_resumes(tmp_path, capsys):
     state = json.loads((out / "pipeline.json").read_text())
     assert all(state["stages"][s] == "done" for s in ("dvl", "a2cmp", "a2cmp_noil", "evaluate", "figures", "report"))
     summary = json.loads((out / "eval" / "summary.json").read_text())
-    assert set(summary) == {"orca", "dvl", "a2cmp", "a2cmp_noil", "a2cmp_sampled"}
+    assert set(summary) == {"orca", "straight", "dvl", "a2cmp", "a2cmp_noil", "a2cmp_sampled"}
     assert summary["orca"]["episodes"] == 3
     for f in ("report.html", "report.md", "figures/figure4_training_curves.png", "eval/table3.md"):
         assert (out / f).is_file(), f

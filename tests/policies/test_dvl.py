@@ -45,3 +45,29 @@ def test_greedy_choice_avoids_certain_collision():
     assert pol.act(obs).action_index[0] != east_full
     near_goal = _obs((3.8, 0.0), (4.0, 0.0), (0.0, 3.0), (0.0, 0.0))
     assert pol.action_values(near_goal).max() == 1.0  # reaching the goal is worth the success reward
+
+
+def test_goal_frame_actions_are_laid_out_from_the_goal_direction():
+    cfg = load_config(overrides=["sim.n_humans=1"])
+    net = MLP(value_input_dim(1), (4,), np.random.default_rng(0))
+    pol = DVLPolicy(net, ActionSet(cfg.actions), cfg.reward, cfg.sim, action_frame="goal")
+    obs = _obs((1.0, 1.0), (1.0, 5.0), (-3.0, -3.0), (0.0, 0.0))  # goal straight "north"
+    full_heading0 = 1 + 0 * 5 + 4
+    np.testing.assert_allclose(pol.index_velocity(np.array([full_heading0]), obs.robot), [[0.0, 1.0]], atol=1e-12)
+    unit = pol.unit_velocities(obs.robot)
+    assert unit.shape == (1, 81, 2)
+    np.testing.assert_allclose(unit[0, full_heading0], [0.0, 1.0], atol=1e-12)
+    out = pol.act(obs)
+    np.testing.assert_allclose(out.velocities, pol.index_velocity(out.action_index, obs.robot))
+    assert abs(out.extras["action_frame_rad"][0] - np.pi / 2) < 1e-12
+
+
+def test_exploration_keeps_the_policy_action_frame():
+    from crowdplan.policies.exploration import EpsilonGreedy
+
+    cfg = load_config(overrides=["sim.n_humans=1"])
+    net = MLP(value_input_dim(1), (4,), np.random.default_rng(0))
+    pol = DVLPolicy(net, ActionSet(cfg.actions), cfg.reward, cfg.sim, action_frame="goal")
+    obs = _obs((0.0, 0.0), (-3.0, 3.0), (3.0, -3.0), (0.0, 0.0))
+    out = EpsilonGreedy(pol, pol.actions, 1.0).act(obs, np.random.default_rng(4))
+    np.testing.assert_allclose(out.velocities, pol.index_velocity(out.action_index, obs.robot))

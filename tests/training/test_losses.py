@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import torch
 
-from crowdplan.training.losses import a2cmp_losses, discounted_returns, td_targets
+from crowdplan.training.losses import a2cmp_losses, discounted_returns, lambda_returns, td_targets
 
 
 def test_discounted_returns_hand_computed():
@@ -73,3 +73,32 @@ def test_normalized_advantage_has_zero_mean_unit_std_in_the_policy_term():
     # mean(-log pi * A_hat) with mean(A_hat) = 0 is 0; the critic still sees the raw advantage
     assert abs(out["policy"].item()) < 1e-6
     assert out["critic"].item() == pytest.approx(np.mean([1.0, 4.0, 9.0, 16.0]))
+
+
+def test_external_advantage_stats_normalise_a_single_experience():
+    # One experience with A = 0.5 - 0.1 = 0.4, normalised by minibatch stats (0.2, 0.1): A' = 2.
+    logits = torch.zeros(1, 4, requires_grad=True)
+    out = a2cmp_losses(
+        logits,
+        torch.tensor([0.1]),
+        torch.tensor([2]),
+        torch.tensor([0.5]),
+        entropy_coef=0.0,
+        critic_coef=0.5,
+        normalize_advantage=True,
+        advantage_stats=(0.2, 0.1),
+    )
+    assert abs(out["advantage"].item() - 2.0) < 1e-5
+    assert abs(out["policy"].item() - (-np.log(0.25) * 2.0)) < 1e-5
+    assert abs(out["critic"].item() - 0.16) < 1e-6
+
+
+def test_lambda_returns_span_one_step_td_to_monte_carlo():
+    r = np.array([0.0, -0.01, 1.0])
+    v_next = np.array([0.5, 0.6, 7.0])  # the last is past the terminal and must be ignored
+    done = np.array([0.0, 0.0, 1.0])
+    g = np.array([0.9, 0.9, 0.9])
+    np.testing.assert_allclose(lambda_returns(r, v_next, done, g, 0.0), td_targets(r, v_next, done, g))
+    np.testing.assert_allclose(lambda_returns(r, v_next, done, g, 1.0), [0.9 * (-0.01 + 0.9), -0.01 + 0.9, 1.0])
+    # lam = 0.5: G2 = 1; G1 = -0.01 + 0.9 (0.5 0.6 + 0.5 1) = 0.71; G0 = 0.9 (0.5 0.5 + 0.5 0.71) = 0.5445
+    np.testing.assert_allclose(lambda_returns(r, v_next, done, g, 0.5), [0.5445, 0.71, 1.0])

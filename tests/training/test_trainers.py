@@ -33,6 +33,7 @@ A2_TINY = [
     "a2cmp.validation_cases=3",
     "a2cmp.checkpoint_every=4",
     "a2cmp.memory_capacity=2000",
+    "a2cmp.il_regret_coef=0",  # the GoalSeeker teacher has no action values
 ]
 
 
@@ -73,8 +74,9 @@ def _kill_at(trainer, episode):
     trainer.optimise = optimise
 
 
-def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path):
-    cfg = load_config(overrides=DVL_TINY)
+@pytest.mark.parametrize("optimizer", ["sgd", "adam"])
+def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer):
+    cfg = load_config(overrides=[*DVL_TINY, f"dvl.rl_optimizer={optimizer}"])
     straight = DVLTrainer(cfg, tmp_path / "a", progress=False)
     straight.train()
     run = tmp_path / "a"
@@ -103,8 +105,9 @@ def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path):
     assert policy.name == "dvl"
 
 
-def test_a2cmp_with_teacher_and_resume_is_bit_identical(tmp_path):
-    cfg = load_config(overrides=A2_TINY)
+@pytest.mark.parametrize("update_per", ["minibatch", "experience"])
+def test_a2cmp_with_teacher_and_resume_is_bit_identical(tmp_path, update_per):
+    cfg = load_config(overrides=[*A2_TINY, f"a2cmp.update_per={update_per}"])
     teacher = GoalSeeker()
     straight = A2CMPTrainer(cfg, tmp_path / "a", teacher=teacher, progress=False)
     straight.train()
@@ -126,3 +129,29 @@ def test_a2cmp_without_imitation_needs_no_teacher(tmp_path):
     best = A2CMPTrainer(cfg, tmp_path / "noil", progress=False).train()
     assert best.is_file()
     assert json.loads((tmp_path / "noil" / "run.json").read_text())["algo"] == "a2cmp_noil"
+
+
+def _tiny_dvl_teacher(cfg):
+    from crowdplan.policies.dvl import DVLPolicy
+    from crowdplan.policies.features import value_input_dim
+    from crowdplan.policies.mlp import MLP
+
+    net = MLP(value_input_dim(cfg.sim.n_humans), (8,), np.random.default_rng(0))
+    return DVLPolicy(net, ActionSet(cfg.actions), cfg.reward, cfg.sim)
+
+
+def test_a2cmp_regret_imitation_scores_the_actor_labels_with_the_dvl_teacher(tmp_path):
+    cfg = load_config(overrides=[*A2_TINY, "a2cmp.il_regret_coef=50", "a2cmp.rl_episodes=2"])
+    trainer = A2CMPTrainer(cfg, tmp_path / "r", teacher=_tiny_dvl_teacher(cfg), progress=False)
+    view = trainer.teacher_view()
+    assert view.action_frame == "goal" and trainer.teacher.action_frame == "world"  # the teacher is not changed
+    trainer.train()
+    assert trainer.il_summary["expected_regret"] >= 0.0
+
+
+def test_a2cmp_regret_imitation_needs_a_value_teacher(tmp_path):
+    from crowdplan.errors import CrowdplanError
+
+    cfg = load_config(overrides=[*A2_TINY, "a2cmp.il_regret_coef=50"])
+    with pytest.raises(CrowdplanError, match="il_regret_coef"):
+        A2CMPTrainer(cfg, tmp_path / "g", teacher=GoalSeeker(), progress=False).train()

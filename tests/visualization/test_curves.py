@@ -8,8 +8,10 @@ from crowdplan.errors import CrowdplanError
 from crowdplan.visualization.curves import (
     convergence_episode,
     find_runs,
+    level_episode,
     moving_average,
     plot_training_curves,
+    shared_level,
     training_curves_figure,
 )
 
@@ -39,6 +41,17 @@ def test_convergence_episode_by_hand():
     assert convergence_episode(y, tolerance=0.1, hold=5) is None  # inside for 4 points only
     assert convergence_episode([2.0, 2.0]) == 1  # flat from the start
     assert convergence_episode([]) is None
+
+
+def test_shared_level_never_calls_a_flat_failing_curve_converged():
+    learner = [-0.2, 0.1, 0.5, 0.9, 1.0]
+    flat = [0.0, 0.0, 0.0, 0.0, 0.0]
+    level = shared_level([learner[-1], flat[-1]], [learner[0], flat[0]])
+    assert abs(level - (-0.2 + 0.9 * 1.2)) < 1e-12  # 0.88
+    assert level_episode(learner, level) == 4
+    assert level_episode(learner, level, episodes=np.array([5, 10, 15, 20, 25])) == 20
+    assert level_episode(flat, level) is None
+    assert convergence_episode(flat) == 1  # the band criterion alone would call it converged at once
 
 
 def test_plot_overlays_runs_and_reports_convergence(tmp_path):

@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     summaries, records = {}, {}
-    for name in ("orca", "dvl", "a2cmp"):
+    for name in ("orca", "straight", "dvl", "a2cmp"):
         res = evaluate(cfg, make_policy(name, cfg), args.episodes, "test", progress=True)
         summaries[name], records[name] = res.summary, res.records
         save_records(res.records, out / f"records_{name}.npz", cfg)

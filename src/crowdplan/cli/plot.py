@@ -29,6 +29,7 @@ def run(args: argparse.Namespace) -> int:
     for s in summaries:
         conv = s.convergence_episode if s.convergence_episode is not None else "not yet"
         print(f"{s.label}: {s.episodes} episodes, final reward MA {s.final_reward_ma:.3f}, success "
-              f"{s.final_success_rate:.2f}, collision {s.final_collision_rate:.2f}, converged at episode {conv}")
+              f"{s.final_success_rate:.2f}, collision {s.final_collision_rate:.2f}, converged at episode {conv}, "
+              f"reaches the shared level {s.level:.3f} at episode {s.level_episode or 'never'}")
     print(f"wrote {args.out}")
     return 0

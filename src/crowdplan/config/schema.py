@@ -123,12 +123,14 @@ class DVLConfig:
 
     hidden_sizes: tuple[int, ...] = (150, 100, 100)
     heading_feature: bool = True  # feed the robot's heading; CrowdNav zeroes it for holonomic robots
+    action_frame: str = "world"  # goal: headings laid out from the goal direction | world: from the x axis
     il_episodes: int = 3000
     il_epochs: int = 50
     il_lr: float = 0.01
     il_safety_space_m: float = 0.15  # ORCA demonstrator's safety space
     rl_episodes: int = 10000
     rl_lr: float = 0.001
+    rl_optimizer: str = "sgd"  # sgd (momentum, CrowdNav's) | adam; the paper gives only the rate
     momentum: float = 0.9
     batch_size: int = 100
     batches_per_episode: int = 100
@@ -164,6 +166,8 @@ class DVLConfig:
             0 <= self.epsilon_end <= 1 and 0 <= self.epsilon_start <= 1, "dvl.epsilon_start", "epsilons lie in [0, 1]"
         )
         _check(self.il_lr > 0 and self.rl_lr > 0, "dvl.rl_lr", "learning rates must be positive")
+        _choice(self.rl_optimizer, "dvl.rl_optimizer", ("sgd", "adam"))
+        _choice(self.action_frame, "dvl.action_frame", ("world", "goal"))
 
 
 @dataclass(frozen=True)
@@ -174,12 +178,15 @@ class A2CMPConfig:
     il_episodes: int = 3000  # |D|, demonstrations by the trained DVL
     il_epochs: int = 50
     il_lr: float = 0.01
+    il_regret_coef: float = 200.0  # k: adds k E_pi[max Q - Q(a)] of the DVL teacher to imitation; 0: labels only
     il_optimizer: str = "sgd"  # sgd (momentum 0.9) | adam, for imitation; the paper gives only the rate
     imitation: bool = True  # False gives the ablation "A2CMP without IL"
     rl_episodes: int = 10000  # M
     lr: float = 0.001
     batch_size: int = 100  # L
     minibatches_per_episode: int = 1  # N
+    td_lambda: float = 1.0  # 1: Monte-Carlo return of the stored episode; 0: Eq. 19's one-step target
+    update_per: str = "minibatch"  # experience: one step per sampled experience (Alg. 3 lines 17-25) | minibatch
     memory_capacity: int = 100000
     sync_every_episodes: int = 50  # K: behaviour <- learner
     entropy_coef: float = 0.01  # beta
@@ -201,7 +208,10 @@ class A2CMPConfig:
         _choice(self.frame, "a2cmp.frame", ("robot_centric", "world"))
         _choice(self.il_optimizer, "a2cmp.il_optimizer", ("adam", "sgd"))
         _choice(self.policy_loss, "a2cmp.policy_loss", ("ratio", "log"))
+        _choice(self.update_per, "a2cmp.update_per", ("minibatch", "experience"))
         _check(self.ratio_clip > 0, "a2cmp.ratio_clip", "must be positive")
+        _check(0.0 <= self.td_lambda <= 1.0, "a2cmp.td_lambda", "must lie in [0, 1]")
+        _check(self.il_regret_coef >= 0, "a2cmp.il_regret_coef", "must be non-negative")
         for key in (
             "il_epochs",
             "batch_size",

@@ -86,10 +86,14 @@ class A2CMPPolicy:
     def act(self, obs: Observation, rng: np.random.Generator) -> PolicyOutput:
         probs, value = self.distribution(obs)
         idx = sample_categorical(probs, rng) if self.mode == "sample" else np.argmax(probs, axis=1)
-        vel = self.to_world(self.actions.to_velocity(idx, obs.robot[:, T.R_VPREF]), obs.robot)
+        vel = self.index_velocity(idx, obs.robot)
         frame = goal_angle(obs.robot) if self.frame == "robot_centric" else np.zeros(len(idx))
         extras = {"action_probs": probs, "value": value, "action_frame_rad": frame}
         return PolicyOutput(velocities=vel, action_index=idx, extras=extras)
+
+    def index_velocity(self, index: np.ndarray, robot: np.ndarray) -> np.ndarray:
+        """World-frame velocities (B, 2) of action labels (B,)."""
+        return self.to_world(self.actions.to_velocity(index, robot[:, T.R_VPREF]), robot)
 
     def to_world(self, vel: np.ndarray, robot: np.ndarray) -> np.ndarray:
         """Velocities of the policy's action frame (..., 2) in the world frame."""

@@ -9,6 +9,8 @@ simulator, so it uses no privileged look at the humans' true next states
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from crowdplan import types as T
@@ -16,7 +18,7 @@ from crowdplan.config import RewardConfig, SimConfig
 from crowdplan.envs.actions import ActionSet
 from crowdplan.envs.rewards import reward_terms, step_discount, total_reward
 from crowdplan.policies.base import Observation, PolicyOutput, check_crowd_size
-from crowdplan.policies.features import HUMAN_FEATURES, SELF_FEATURES, value_features
+from crowdplan.policies.features import HUMAN_FEATURES, SELF_FEATURES, goal_angle, rotate_vectors, value_features
 from crowdplan.policies.mlp import MLP
 from crowdplan.sim.geometry import min_separation
 
@@ -27,14 +29,16 @@ def lookahead(
     """Constant-velocity transition model for every candidate action.
 
     Args:
-        robot: (B, 9) robot full states; humans: (B, N, 5); unit_velocities: (K, 2) for v_pref = 1.
+        robot: (B, 9) robot full states; humans: (B, N, 5); unit_velocities: (K, 2) or, per
+            state, (B, K, 2), for v_pref = 1.
 
     Returns:
         next robot states (B, K, 9), next humans (B, N, 5) (the same for every action),
         minimum separation over the step (B, K) and goal reached (B, K).
     """
-    b, k = robot.shape[0], unit_velocities.shape[0]
-    vel = unit_velocities[None] * robot[:, None, T.R_VPREF, None]  # (B, K, 2)
+    uv = unit_velocities if unit_velocities.ndim == 3 else unit_velocities[None]
+    b, k = robot.shape[0], uv.shape[1]
+    vel = uv * robot[:, None, T.R_VPREF, None]  # (B, K, 2)
     pos = robot[:, None, T.R_PX : T.R_PY + 1]
     radius = np.broadcast_to(robot[:, None, T.R_RADIUS], (b, k))
     hpos = humans[:, None, :, T.H_PX : T.H_PY + 1]
@@ -57,19 +61,59 @@ def lookahead(
 
 
 class DVLPolicy:
-    """Greedy one-step lookahead on a value network; all B x 81 candidates in one forward pass."""
+    """Greedy one-step lookahead on a value network; all B x 81 candidates in one forward pass.
+
+    ``action_frame="goal"`` lays the 16 headings out from the direction of the goal
+    (heading 0 points at it) rather than from the world x axis: the value input is
+    goal-aligned anyway, the robot can always head straight at its goal, and the
+    chosen labels are a function of the rotated state alone, which is what A2CMP's
+    actor imitates (docs/paper-choices.md).
+    """
 
     name = "dvl"
 
     def __init__(
-        self, value_net: MLP, actions: ActionSet, reward_cfg: RewardConfig, sim_cfg: SimConfig, heading: bool = True
+        self,
+        value_net: MLP,
+        actions: ActionSet,
+        reward_cfg: RewardConfig,
+        sim_cfg: SimConfig,
+        heading: bool = True,
+        action_frame: str = "world",
     ) -> None:
+        if action_frame not in ("world", "goal"):
+            raise ValueError(f"action_frame must be 'world' or 'goal', got {action_frame!r}")
         self.value_net = value_net
         self.actions = actions
         self.reward_cfg = reward_cfg
         self.discomfort_dist_m = sim_cfg.discomfort_dist_m
         self.heading = heading
+        self.action_frame = action_frame
         self.n_humans = (value_net.input_dim - len(SELF_FEATURES)) // len(HUMAN_FEATURES)
+
+    def in_frame(self, action_frame: str) -> DVLPolicy:
+        """The same value network acting over actions laid out in another frame."""
+        if action_frame not in ("world", "goal"):
+            raise ValueError(f"action_frame must be 'world' or 'goal', got {action_frame!r}")
+        view = copy.copy(self)
+        view.action_frame = action_frame
+        return view
+
+    def frame_angle(self, robot: np.ndarray) -> np.ndarray:
+        """Rotation (B,) of the action frame: the goal direction, or 0 for world-frame actions."""
+        return goal_angle(robot) if self.action_frame == "goal" else np.zeros(robot.shape[0])
+
+    def unit_velocities(self, robot: np.ndarray) -> np.ndarray:
+        """World-frame candidate velocities for v_pref = 1: (K, 2), or (B, K, 2) in the goal frame."""
+        unit = self.actions.unit_velocities
+        if self.action_frame == "world":
+            return unit
+        return rotate_vectors(unit[None], goal_angle(robot)[:, None])
+
+    def index_velocity(self, index: np.ndarray, robot: np.ndarray) -> np.ndarray:
+        """World-frame velocities (B, 2) of action indices (B,) in this policy's action frame."""
+        vel = self.actions.to_velocity(index, robot[:, T.R_VPREF])
+        return vel if self.action_frame == "world" else rotate_vectors(vel, goal_angle(robot))
 
     def action_values(self, obs: Observation) -> np.ndarray:
         """R(s, a) + gamma^(dt v_pref) V(s'_a) for every action, shape (B, K).
@@ -79,7 +123,7 @@ class DVLPolicy:
         """
         check_crowd_size(obs, self.n_humans, "DVL")
         dt = obs.time_step_s
-        nxt, nxt_h, dmin, reached = lookahead(obs.robot, obs.humans, self.actions.unit_velocities, dt)
+        nxt, nxt_h, dmin, reached = lookahead(obs.robot, obs.humans, self.unit_velocities(obs.robot), dt)
         collision = dmin < 0.0
         no = np.zeros_like(collision)
         r = total_reward(reward_terms(self.reward_cfg, dmin, collision, reached, no, self.discomfort_dist_m, dt))
@@ -92,5 +136,5 @@ class DVLPolicy:
     def act(self, obs: Observation, rng: np.random.Generator | None = None) -> PolicyOutput:
         q = self.action_values(obs)
         idx = np.argmax(q, axis=1)
-        vel = self.actions.to_velocity(idx, obs.robot[:, T.R_VPREF])
-        return PolicyOutput(velocities=vel, action_index=idx, extras={"action_values": q})
+        extras = {"action_values": q, "action_frame_rad": self.frame_angle(obs.robot)}
+        return PolicyOutput(velocities=self.index_velocity(idx, obs.robot), action_index=idx, extras=extras)

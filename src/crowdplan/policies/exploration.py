@@ -10,7 +10,11 @@ from crowdplan.policies.base import Observation, Policy, PolicyOutput
 
 
 class EpsilonGreedy:
-    """With probability epsilon take a uniformly random discrete action, else the wrapped policy's."""
+    """With probability epsilon take a uniformly random discrete action, else the wrapped policy's.
+
+    A random index means what it means to the wrapped policy (its ``index_velocity``,
+    e.g. goal-frame headings), so recorded action indices stay in one frame.
+    """
 
     def __init__(self, policy: Policy, actions: ActionSet, epsilon: float) -> None:
         self.policy = policy
@@ -24,5 +28,7 @@ class EpsilonGreedy:
         if explore.any():
             idx = out.action_index.copy()
             idx[explore] = rng.integers(0, self.actions.n, size=int(explore.sum()))
-            out = PolicyOutput(self.actions.to_velocity(idx, obs.robot[:, T.R_VPREF]), idx, out.extras)
+            to_vel = getattr(self.policy, "index_velocity", None)
+            vel = to_vel(idx, obs.robot) if to_vel else self.actions.to_velocity(idx, obs.robot[:, T.R_VPREF])
+            out = PolicyOutput(vel, idx, out.extras)
         return out

@@ -4,7 +4,8 @@ DVL makes about a million tiny SGD steps (10000 episodes x 100 minibatches of
 100). At that size PyTorch spends most of its time in dispatch and autograd
 bookkeeping (about 1 ms a step here); the same maths in numpy takes a fraction
 of that, which is what lets the full DVL training finish in minutes. The
-update rule is exactly torch.optim.SGD's (momentum, no dampening).
+update rules are exactly torch.optim.SGD's (momentum, no dampening) and
+torch.optim.Adam's.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ class MLP:
             self.weights.append(rng.uniform(-bound, bound, size=(fan_in, fan_out)).astype(np.float32))
             self.biases.append(rng.uniform(-bound, bound, size=fan_out).astype(np.float32))
         self._momentum: list[np.ndarray] | None = None
+        self._adam: tuple[list[np.ndarray], list[np.ndarray], int] | None = None  # first, second moments, steps
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         h = np.asarray(x, dtype=np.float32)
@@ -38,8 +40,8 @@ class MLP:
                 np.maximum(h, 0.0, out=h)
         return h.reshape(shape)
 
-    def sgd_mse_step(self, x: np.ndarray, target: np.ndarray, lr: float, momentum: float) -> float:
-        """One SGD step on mean squared error; returns the loss before the step."""
+    def _mse_grads(self, x: np.ndarray, target: np.ndarray) -> tuple[float, list[np.ndarray]]:
+        """Mean squared error and its gradients, in :meth:`parameters` order."""
         acts = [np.asarray(x, dtype=np.float32)]
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
@@ -54,23 +56,47 @@ class MLP:
             if i > 0:
                 grad = (grad @ self.weights[i].T) * (acts[i] > 0.0)
         grads.reverse()
-        flat = [g for pair in grads for g in pair]
-        params = self.parameters()
+        return float(np.mean(err * err)), [g for pair in grads for g in pair]
+
+    def sgd_mse_step(self, x: np.ndarray, target: np.ndarray, lr: float, momentum: float) -> float:
+        """One SGD step on mean squared error; returns the loss before the step."""
+        loss, flat = self._mse_grads(x, target)
         if self._momentum is None:
             self._momentum = [g.copy() for g in flat]
         else:
             for buf, g in zip(self._momentum, flat, strict=True):
                 buf *= momentum
                 buf += g
-        for p, buf in zip(params, self._momentum, strict=True):
+        for p, buf in zip(self.parameters(), self._momentum, strict=True):
             p -= lr * buf
-        return float(np.mean(err * err))
+        return loss
+
+    def adam_mse_step(
+        self, x: np.ndarray, target: np.ndarray, lr: float, betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8
+    ) -> float:
+        """One Adam step on mean squared error (torch.optim.Adam's rule); returns the loss before the step."""
+        loss, flat = self._mse_grads(x, target)
+        b1, b2 = betas
+        if self._adam is None:
+            self._adam = ([np.zeros_like(g) for g in flat], [np.zeros_like(g) for g in flat], 0)
+        m, v, t = self._adam
+        t += 1
+        self._adam = (m, v, t)
+        c1, c2 = 1.0 - b1**t, 1.0 - b2**t
+        for p, mi, vi, g in zip(self.parameters(), m, v, flat, strict=True):
+            mi *= b1
+            mi += (1.0 - b1) * g
+            vi *= b2
+            vi += (1.0 - b2) * g * g
+            p -= (lr / c1) * mi / (np.sqrt(vi / c2) + eps)
+        return loss
 
     def parameters(self) -> list[np.ndarray]:
         return [p for pair in zip(self.weights, self.biases, strict=True) for p in pair]
 
     def reset_optimizer(self) -> None:
         self._momentum = None
+        self._adam = None
 
     def state_dict(self) -> dict[str, np.ndarray]:
         out = {}
@@ -80,7 +106,13 @@ class MLP:
         return out
 
     def optimizer_state(self) -> dict[str, np.ndarray]:
-        return {} if self._momentum is None else {f"momentum{i}": m for i, m in enumerate(self._momentum)}
+        out = {} if self._momentum is None else {f"momentum{i}": m for i, m in enumerate(self._momentum)}
+        if self._adam is not None:
+            m, v, t = self._adam
+            out.update({f"adam_m{i}": a for i, a in enumerate(m)})
+            out.update({f"adam_v{i}": a for i, a in enumerate(v)})
+            out["adam_step"] = np.array([t], dtype=np.int64)
+        return out
 
     def load_state_dict(self, state: dict[str, np.ndarray], optimizer: dict[str, np.ndarray] | None = None) -> None:
         for i in range(len(self.weights)):
@@ -90,9 +122,13 @@ class MLP:
             self.weights[i] = w.astype(np.float32).copy()
             self.biases[i] = b.astype(np.float32).copy()
         if optimizer:
-            self._momentum = [
-                np.asarray(optimizer[f"momentum{i}"], dtype=np.float32).copy() for i in range(len(optimizer))
-            ]
+            def group(prefix: str) -> list[np.ndarray]:
+                count = sum(1 for k in optimizer if k.startswith(prefix) and k[len(prefix) :].isdigit())
+                return [np.asarray(optimizer[f"{prefix}{i}"], dtype=np.float32).copy() for i in range(count)]
+
+            self._momentum = group("momentum") or None
+            if "adam_step" in optimizer:
+                self._adam = (group("adam_m"), group("adam_v"), int(np.asarray(optimizer["adam_step"]).reshape(-1)[0]))
 
     def copy_from(self, other: MLP) -> None:
         self.weights = [w.copy() for w in other.weights]

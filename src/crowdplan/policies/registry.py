@@ -7,7 +7,7 @@ from pathlib import Path
 from crowdplan.config import Config
 from crowdplan.errors import CrowdplanError
 
-POLICY_NAMES = ("orca", "dvl", "a2cmp")
+POLICY_NAMES = ("orca", "dvl", "a2cmp", "straight")
 
 
 def make_policy(name: str, cfg: Config, model: str | Path | None = None, mode: str = "greedy"):
@@ -23,6 +23,10 @@ def make_policy(name: str, cfg: Config, model: str | Path | None = None, mode: s
         from crowdplan.policies.orca import OrcaPolicy
 
         return OrcaPolicy(cfg.orca)
+    if name == "straight":
+        from crowdplan.policies.straight import StraightLinePolicy
+
+        return StraightLinePolicy()
     if name in ("dvl", "a2cmp"):
         from crowdplan.training.checkpoint import load_policy
 

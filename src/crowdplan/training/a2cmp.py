@@ -38,7 +38,7 @@ from crowdplan.training.common import (
 )
 from crowdplan.training.imitation import collect_demonstrations, demonstration_arrays, imitate_actor_critic
 from crowdplan.training.loop import TrainingLoop
-from crowdplan.training.losses import a2cmp_losses, td_targets
+from crowdplan.training.losses import a2cmp_losses, lambda_returns
 from crowdplan.training.memory import ReplayMemory
 from crowdplan.training.runs import prepare_run_dir
 from crowdplan.types import joint_state_dim
@@ -92,19 +92,38 @@ class A2CMPTrainer(TrainingLoop):
     def policy(self, mode: str = "greedy", net: ActorCritic | None = None) -> A2CMPPolicy:
         return A2CMPPolicy(net or self.learner, self.actions, self.ac.frame, mode=mode)
 
+    def teacher_view(self) -> Policy:
+        """The teacher acting over the actor's own action labels, when it can (a DVL can).
+
+        A goal-frame actor imitates a DVL whose headings are laid out from the goal too,
+        so every demonstrated action is exactly one of the actor's labels and the teacher's
+        action values score those labels.
+        """
+        frame = "goal" if self.ac.frame == "robot_centric" else "world"
+        view = self.teacher.in_frame(frame) if hasattr(self.teacher, "in_frame") else self.teacher
+        if self.ac.il_regret_coef > 0 and not hasattr(view, "action_values"):
+            from crowdplan.errors import CrowdplanError
+
+            raise CrowdplanError(
+                f"a2cmp.il_regret_coef={self.ac.il_regret_coef} needs a teacher with action values (a DVL); "
+                "pass a DVL teacher or set a2cmp.il_regret_coef=0"
+            )
+        return view
+
     # -- phases ------------------------------------------------------------------------------
     def imitation(self) -> None:
         """Algorithm 3 lines 1-3."""
-        cfg = self.cfg
+        cfg, teacher = self.cfg, self.teacher_view()
         bar = progress_bar(self.ac.il_episodes, 0, "a2cmp demonstrations (DVL)", self.progress)
         recs = collect_demonstrations(
-            cfg, self.teacher, self.ac.il_episodes, stream_seed(cfg.seed, "dvl_demos"), self.rng, bar=bar
+            cfg, teacher, self.ac.il_episodes, stream_seed(cfg.seed, "dvl_demos"), self.rng, bar=bar
         )
         bar.close()
         if not recs:
             raise RuntimeError("the DVL teacher produced no qualified episode (all timed out); train it longer")
         # Labels come from the teacher's velocities, expressed in the actor's action frame.
-        data = demonstration_arrays(recs, self._encode, cfg, label=self.policy().labels)
+        q = teacher.action_values if self.ac.il_regret_coef > 0 else None
+        data = demonstration_arrays(recs, self._encode, cfg, label=self.policy().labels, action_values=q)
         hist = imitate_actor_critic(
             self.learner,
             self.ac.il_optimizer,
@@ -114,6 +133,7 @@ class A2CMPTrainer(TrainingLoop):
             self.ac.batch_size,
             self.ac.critic_coef,
             self.rng,
+            regret_coef=self.ac.il_regret_coef,
         )
         self.behaviour.load_state_dict(self.learner.state_dict())
         succ = sum(r.outcome.name == "SUCCESS" for r in recs)
@@ -131,7 +151,7 @@ class A2CMPTrainer(TrainingLoop):
         tr = transitions(rec, self._encode, self.cfg)
         with torch.no_grad():
             _, v_next = self.learner(torch.from_numpy(tr["next_state"]))
-        target = td_targets(tr["reward"], v_next.numpy(), tr["done"], tr["discount"])
+        target = lambda_returns(tr["reward"], v_next.numpy(), tr["done"], tr["discount"], self.ac.td_lambda)
         # mu(a|s): the probability the acting network gave each action (for the ratio loss).
         mu = rec.extras["action_probs"][np.arange(rec.steps), rec.action_index]
         self.memory.push(
@@ -142,27 +162,43 @@ class A2CMPTrainer(TrainingLoop):
         )
 
     def optimise(self) -> dict[str, float]:
-        """Lines 16-26: N minibatches of L, Eqs. 21-26."""
+        """Lines 16-26: N minibatches of L, Eqs. 21-26.
+
+        ``a2cmp.update_per = "experience"`` follows lines 17-25 literally: the networks are
+        updated once per experience i of the minibatch (L steps per minibatch), each
+        advantage normalised with the minibatch's statistics taken before the first step.
+        ``"minibatch"`` takes one step on the minibatch's mean loss.
+        """
         out: dict[str, float] = {}
         if len(self.memory) == 0:
             return out
+        ratio = self.ac.policy_loss == "ratio"
         for _ in range(self.ac.minibatches_per_episode):
-            b = self.memory.sample(self.rng, self.ac.batch_size)
-            logits, values = self.learner(torch.from_numpy(b["state"]))
-            losses = a2cmp_losses(
-                logits,
-                values,
-                torch.from_numpy(b["action"]),
-                torch.from_numpy(b["target"]),
-                self.ac.entropy_coef,
-                self.ac.critic_coef,
-                behaviour_probs=torch.from_numpy(b["behaviour_prob"]) if self.ac.policy_loss == "ratio" else None,
-                ratio_clip=self.ac.ratio_clip,
-                normalize_advantage=self.ac.normalize_advantage,
-            )
-            self.optimizer.zero_grad()
-            losses["total"].backward()
-            self.optimizer.step()
+            b = {k: torch.from_numpy(v) for k, v in self.memory.sample(self.rng, self.ac.batch_size).items()}
+            if self.ac.update_per == "experience":
+                with torch.no_grad():
+                    adv = b["target"] - self.learner(b["state"])[1]
+                stats = (float(adv.mean()), float(adv.std())) if len(adv) > 1 else (0.0, 1.0)
+                chunks = [slice(i, i + 1) for i in range(len(adv))]
+            else:
+                stats, chunks = None, [slice(None)]
+            for c in chunks:
+                logits, values = self.learner(b["state"][c])
+                losses = a2cmp_losses(
+                    logits,
+                    values,
+                    b["action"][c],
+                    b["target"][c],
+                    self.ac.entropy_coef,
+                    self.ac.critic_coef,
+                    behaviour_probs=b["behaviour_prob"][c] if ratio else None,
+                    ratio_clip=self.ac.ratio_clip,
+                    normalize_advantage=self.ac.normalize_advantage,
+                    advantage_stats=stats,
+                )
+                self.optimizer.zero_grad()
+                losses["total"].backward()
+                self.optimizer.step()
             out = {f"losses/{k}": float(v.item()) for k, v in losses.items()}
         return out
 

@@ -160,7 +160,7 @@ def load_policy(name: str, model: str | Path | None = None, mode: str = "greedy"
 
             mlp = MLP(meta["input_dim"], tuple(meta["hidden_sizes"]), np.random.default_rng(0))
             mlp.load_state_dict({k: v.numpy() for k, v in unprefixed("model.", tensors).items()})
-            policy = DVLPolicy(mlp, actions, cfg.reward, cfg.sim, cfg.dvl.heading_feature)
+            policy = DVLPolicy(mlp, actions, cfg.reward, cfg.sim, cfg.dvl.heading_feature, cfg.dvl.action_frame)
         else:
             from crowdplan.policies.a2cmp import A2CMPPolicy
             from crowdplan.policies.networks import ActorCritic

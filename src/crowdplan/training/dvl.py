@@ -82,7 +82,8 @@ class DVLTrainer(TrainingLoop):
 
     # -- policy views ------------------------------------------------------------------------
     def policy(self) -> DVLPolicy:
-        return DVLPolicy(self.model, self.actions, self.cfg.reward, self.cfg.sim, self.dc.heading_feature)
+        dc = self.dc
+        return DVLPolicy(self.model, self.actions, self.cfg.reward, self.cfg.sim, dc.heading_feature, dc.action_frame)
 
     def _encode(self, robot, humans):
         return value_features(robot, humans, self.dc.heading_feature)
@@ -126,7 +127,10 @@ class DVLTrainer(TrainingLoop):
         for _ in range(n_batches):
             b = self.memory.sample(self.rng, self.dc.batch_size)
             y = td_targets(b["reward"], self.target(b["next_state"]), b["done"], b["discount"])
-            total += self.model.sgd_mse_step(b["state"], y, self.dc.rl_lr, self.dc.momentum)
+            if self.dc.rl_optimizer == "adam":
+                total += self.model.adam_mse_step(b["state"], y, self.dc.rl_lr)
+            else:
+                total += self.model.sgd_mse_step(b["state"], y, self.dc.rl_lr, self.dc.momentum)
         return total / max(n_batches, 1)
 
     def rl_episodes(self):

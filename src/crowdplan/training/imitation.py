@@ -10,7 +10,7 @@ import torch.nn.functional as F
 
 from crowdplan.config import Config
 from crowdplan.envs.rewards import step_discount
-from crowdplan.policies.base import Policy
+from crowdplan.policies.base import Observation, Policy
 from crowdplan.rollout import Case, EpisodeRecord, run_episodes
 from crowdplan.training.common import qualified
 from crowdplan.training.losses import discounted_returns
@@ -29,24 +29,36 @@ def collect_demonstrations(
 
 
 def demonstration_arrays(
-    recs: list[EpisodeRecord], encode: Callable, cfg: Config, label: Callable | None = None
+    recs: list[EpisodeRecord],
+    encode: Callable,
+    cfg: Config,
+    label: Callable | None = None,
+    action_values: Callable | None = None,
 ) -> dict[str, np.ndarray]:
     """States, action labels and discounted-return value targets of the demonstrations.
 
     ``label(velocities, robot_states)`` maps the teacher's world-frame velocities to the
     student's action labels; without it the teacher's own action indices are used.
+    ``action_values(observation)`` (a value-based teacher's Q over the student's labels)
+    adds each state's ``regret``: max_a Q - Q(a), shape (T, K).
     """
-    states, actions, values = [], [], []
+    states, actions, values, regrets = [], [], [], []
     for r in recs:
         gamma = float(step_discount(cfg.reward, r.time_step_s, r.robot[0, R_VPREF]))
         states.append(encode(r.robot[:-1], r.humans[:-1]))
         actions.append(label(r.velocities, r.robot[:-1]) if label is not None else r.action_index)
         values.append(discounted_returns(r.rewards, gamma))
-    return {
+        if action_values is not None:
+            q = action_values(Observation(r.robot[:-1], r.humans[:-1], r.time_step_s))
+            regrets.append(q.max(axis=1, keepdims=True) - q)
+    out = {
         "state": np.concatenate(states).astype(np.float32),
         "action": np.concatenate(actions).astype(np.int64),
         "value": np.concatenate(values).astype(np.float32),
     }
+    if action_values is not None:
+        out["regret"] = np.concatenate(regrets).astype(np.float32)
+    return out
 
 
 def _batches(n: int, batch_size: int, rng: np.random.Generator):
@@ -84,8 +96,16 @@ def imitate_actor_critic(
     batch_size: int,
     critic_coef: float,
     rng: np.random.Generator,
+    regret_coef: float = 0.0,
 ) -> list[dict]:
-    """Actor learns the demonstrator's action labels (cross-entropy), critic learns discounted returns (MSE)."""
+    """Actor learns the demonstrator's action labels (cross-entropy), critic learns discounted returns (MSE).
+
+    With ``regret_coef`` k > 0 the actor's loss adds k E_pi[max Q - Q(a)], the teacher's
+    regret expected under the actor (``data["regret"]``). A value-based teacher's argmax is
+    nearly a tie among many actions (the median gap between its two best is about 0.001),
+    so its labels alone say little; the regret term says which actions are bad, above all
+    those that collide in the next step, and lets the actor pick any near-best one.
+    """
     if optimizer == "adam":
         opt = torch.optim.Adam(net.parameters(), lr=lr)
     else:
@@ -93,14 +113,19 @@ def imitate_actor_critic(
     x = torch.from_numpy(data["state"])
     a = torch.from_numpy(data["action"])
     y = torch.from_numpy(data["value"])
+    regret = torch.from_numpy(data["regret"]) if regret_coef > 0 else None
     history = []
     for _ in range(epochs):
-        ce_sum = mse_sum = correct = 0.0
+        ce_sum = mse_sum = correct = regret_sum = 0.0
         for idx in _batches(len(x), batch_size, rng):
             logits, v = net(x[idx])
             ce = F.cross_entropy(logits, a[idx])
             mse = F.mse_loss(v, y[idx])
             loss = ce + critic_coef * mse
+            if regret is not None:
+                expected_regret = (torch.softmax(logits, dim=-1) * regret[idx]).sum(-1).mean()
+                loss = loss + regret_coef * expected_regret
+                regret_sum += expected_regret.item() * len(idx)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -108,5 +133,8 @@ def imitate_actor_critic(
             mse_sum += mse.item() * len(idx)
             correct += (logits.argmax(-1) == a[idx]).sum().item()
         n = max(len(x), 1)
-        history.append({"cross_entropy": ce_sum / n, "critic_mse": mse_sum / n, "accuracy": correct / n})
+        row = {"cross_entropy": ce_sum / n, "critic_mse": mse_sum / n, "accuracy": correct / n}
+        if regret is not None:
+            row["expected_regret"] = regret_sum / n
+        history.append(row)
     return history

@@ -22,6 +22,21 @@ def td_targets(rewards, next_values, dones, discounts):
     return rewards + discounts * next_values * (1.0 - dones)
 
 
+def lambda_returns(rewards, next_values, dones, discounts, lam: float) -> np.ndarray:
+    """TD(lambda) targets of one episode: G_t = r_t + g_t ((1 - lam) V'(s_{t+1}) + lam G_{t+1}), 0 past a terminal.
+
+    ``lam = 0`` is Eq. 19 (read at the next state), i.e. :func:`td_targets`; ``lam = 1`` is
+    the Monte-Carlo return of a finished episode. Arrays are (T,), in time order.
+    """
+    out = np.zeros(len(rewards))
+    acc = 0.0
+    for t in range(len(rewards) - 1, -1, -1):
+        live = 1.0 - float(dones[t])
+        acc = rewards[t] + discounts[t] * live * ((1.0 - lam) * next_values[t] + lam * acc)
+        out[t] = acc
+    return out
+
+
 def a2cmp_losses(
     logits: torch.Tensor,
     values: torch.Tensor,
@@ -32,6 +47,7 @@ def a2cmp_losses(
     behaviour_probs: torch.Tensor | None = None,
     ratio_clip: float = 1.0,
     normalize_advantage: bool = False,
+    advantage_stats: tuple[float, float] | None = None,
 ) -> dict[str, torch.Tensor]:
     """Eqs. 21-26 on a minibatch drawn from the replay memory.
 
@@ -47,13 +63,18 @@ def a2cmp_losses(
     ``-min(pi/mu, ratio_clip) A - beta H``. Its gradient at pi = mu is exactly
     Eq. 25's, and it is bounded, since the ratio cannot fall below 0 and stops
     pushing once it exceeds ``ratio_clip``.
+
+    ``advantage_stats`` (mean, std) normalise with statistics taken elsewhere, e.g. over
+    the whole minibatch when its experiences are applied one at a time.
     """
     advantage = targets - values
     log_probs = F.log_softmax(logits, dim=-1)
     entropy = -(log_probs.exp() * log_probs).sum(-1)
     chosen = log_probs.gather(-1, actions.long().unsqueeze(-1)).squeeze(-1)
     adv = advantage.detach()
-    if normalize_advantage and adv.numel() > 1:
+    if normalize_advantage and advantage_stats is not None:
+        adv = (adv - advantage_stats[0]) / (advantage_stats[1] + 1e-8)
+    elif normalize_advantage and adv.numel() > 1:
         # A common A2C/PPO practice (not in the paper): removes the bias of a miscalibrated critic.
         adv = (adv - adv.mean()) / (adv.std() + 1e-8)
     if behaviour_probs is None:

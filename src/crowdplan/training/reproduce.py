@@ -17,7 +17,7 @@ from crowdplan.errors import CrowdplanError
 from crowdplan.training.checkpoint import CheckpointError, load_checkpoint
 
 STAGES = ("dvl", "a2cmp", "a2cmp_noil", "evaluate", "figures", "report")
-EVAL_POLICIES = ("orca", "dvl", "a2cmp", "a2cmp_noil", "a2cmp_sampled")
+EVAL_POLICIES = ("orca", "straight", "dvl", "a2cmp", "a2cmp_noil", "a2cmp_sampled")
 
 
 def run_status(run_dir: Path) -> str:
@@ -132,8 +132,8 @@ class Pipeline:
     def _policy(self, name: str):
         from crowdplan.policies.registry import make_policy
 
-        if name == "orca":
-            return make_policy("orca", self.cfg)
+        if name in ("orca", "straight"):
+            return make_policy(name, self.cfg)
         model = {"dvl": "dvl", "a2cmp": "a2cmp", "a2cmp_noil": "a2cmp_noil", "a2cmp_sampled": "a2cmp"}[name]
         kind = "dvl" if name == "dvl" else "a2cmp"
         policy = make_policy(kind, self.cfg, self.out / model, mode="sample" if name == "a2cmp_sampled" else "greedy")

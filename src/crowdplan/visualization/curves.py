@@ -64,6 +64,25 @@ def convergence_episode(smoothed: np.ndarray, episodes: np.ndarray | None = None
     return int(ep[first])
 
 
+def level_episode(smoothed: np.ndarray, level: float, episodes: np.ndarray | None = None) -> int | None:
+    """First episode at which the smoothed curve reaches ``level`` (None if it never does).
+
+    With one ``level`` shared by the runs compared, this answers "which converges in
+    fewer episodes" without calling a flat, failing curve converged: a run that never
+    learns never reaches the level. See :func:`shared_level`.
+    """
+    y = np.asarray(smoothed, dtype=float)
+    ep = np.arange(1, y.size + 1) if episodes is None else np.asarray(episodes)
+    hit = np.flatnonzero(y >= level)
+    return int(ep[hit[0]]) if hit.size else None
+
+
+def shared_level(finals: Sequence[float], starts: Sequence[float], fraction: float = 0.9) -> float:
+    """The level runs are compared at: ``fraction`` of the way from the lowest start to the best final value."""
+    lo, hi = float(min(starts)), float(max(finals))
+    return lo + fraction * (hi - lo)
+
+
 @dataclass
 class RunCurves:
     """The per-episode series of one training run."""
@@ -86,6 +105,8 @@ class CurveSummary:
     final_success_rate: float
     final_collision_rate: float
     convergence_episode: int | None
+    level_episode: int | None = None  # first episode reaching the level shared by the runs compared
+    level: float | None = None
 
 
 def load_run(run_dir: str | Path, label: str | None = None) -> RunCurves:
@@ -161,7 +182,9 @@ def training_curves_figure(run_dirs: Sequence[str | Path], *, window: int = 100,
     """Reward per episode with its moving average, and rolling success and collision rates, runs overlaid.
 
     Each run's convergence episode (:func:`convergence_episode` of the reward's
-    moving average, holding for one window) is drawn as a dotted line.
+    moving average, holding for one window) is drawn as a dotted line; each
+    summary also gives the first episode at which the average reaches the
+    level shared by all the runs drawn (:func:`shared_level`).
 
     Args:
         run_dirs: training-run folders, or reproduce folders (their sub-runs are used).
@@ -183,9 +206,11 @@ def training_curves_figure(run_dirs: Sequence[str | Path], *, window: int = 100,
     axes = [fig.add_subplot(3, 1, i + 1) for i in range(3)]
     fig.subplots_adjust(left=0.1, right=0.97, bottom=0.07, top=0.95, hspace=0.35)
     summaries = []
+    averages = [moving_average(run.reward, window) for run in runs]
+    level = shared_level([ma[-1] for ma in averages], [ma[0] for ma in averages]) if averages else None
     for k, run in enumerate(runs):
         color = f"C{k % 10}"
-        ma = moving_average(run.reward, window)
+        ma = averages[k]
         success = moving_average(run.outcome == "success", window)
         collision = moving_average(run.outcome == "collision", window)
         conv = convergence_episode(ma, run.episode, tolerance, hold=min(window, len(ma)))
@@ -200,7 +225,7 @@ def training_curves_figure(run_dirs: Sequence[str | Path], *, window: int = 100,
         if conv is not None:
             axes[0].axvline(conv, color=color, linestyle=":", linewidth=1.2)
         summaries.append(CurveSummary(run.label, int(len(run.episode)), float(ma[-1]), float(success[-1]),
-                                      float(collision[-1]), conv))
+                                      float(collision[-1]), conv, level_episode(ma, level, run.episode), level))
     axes[0].set_ylabel(f"reward (MA {window})")
     axes[0].set_title("training reward per episode; dotted: convergence episode", fontsize="medium")
     axes[1].set_ylabel("success rate")

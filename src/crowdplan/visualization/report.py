@@ -215,14 +215,17 @@ def write_report(root: str | Path, out: str | Path, *, cases: int = 4, animation
     if data.runs:
         fig, summaries = training_curves_figure(data.runs, window=window, dpi=dpi)
         image("curves.png", figure_png(fig), f"Reward, success and collision rate over training (window {window}).")
-        rows = ["| run | episodes | final reward (MA) | final success | final collision | converged at |",
-                "|---|---|---|---|---|---|"]
+        rows = ["| run | episodes | final reward (MA) | final success | final collision | converged at "
+                "| reaches shared level at |", "|---|---|---|---|---|---|---|"]
         rows += [f"| {s.label} | {s.episodes} | {s.final_reward_ma:.3f} | {s.final_success_rate:.2f} | "
-                 f"{s.final_collision_rate:.2f} | {s.convergence_episode or 'not yet'} |" for s in summaries]
+                 f"{s.final_collision_rate:.2f} | {s.convergence_episode or 'not yet'} | "
+                 f"{s.level_episode or 'never'} |" for s in summaries]
         html_parts.append(_md_table_to_html("\n".join(rows)))
         md_parts.append("\n".join(rows) + "\n")
         text(f"Converged at: first episode after which the {window}-episode moving average of the reward stays within "
-             "10% of the average's range of its final value, for at least one window.")
+             "10% of the average's range of its final value, for at least one window. Reaches shared level at: first "
+             "episode at which that average reaches 90% of the way from the lowest starting average to the best "
+             f"final average of the runs shown ({summaries[0].level:.3f} here), so a flat failing curve never does.")
     else:
         text("No training metrics in this folder.", "note")
 
