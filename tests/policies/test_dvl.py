@@ -71,3 +71,14 @@ def test_exploration_keeps_the_policy_action_frame():
     obs = _obs((0.0, 0.0), (-3.0, 3.0), (3.0, -3.0), (0.0, 0.0))
     out = EpsilonGreedy(pol, pol.actions, 1.0).act(obs, np.random.default_rng(4))
     np.testing.assert_allclose(out.velocities, pol.index_velocity(out.action_index, obs.robot))
+
+
+def test_exploration_marks_the_steps_it_took():
+    from crowdplan.policies.exploration import EpsilonGreedy
+
+    cfg = load_config(overrides=["sim.n_humans=1"])
+    net = MLP(value_input_dim(1), (4,), np.random.default_rng(0))
+    pol = DVLPolicy(net, ActionSet(cfg.actions), cfg.reward, cfg.sim)
+    obs = _obs((0.0, 0.0), (4.0, 0.0), (3.0, -3.0), (0.0, 0.0))
+    assert EpsilonGreedy(pol, pol.actions, 1.0).act(obs, np.random.default_rng(1)).extras["explored"].all()
+    assert not EpsilonGreedy(pol, pol.actions, 0.0).act(obs, np.random.default_rng(1)).extras["explored"].any()

@@ -155,3 +155,16 @@ def test_a2cmp_regret_imitation_needs_a_value_teacher(tmp_path):
     cfg = load_config(overrides=[*A2_TINY, "a2cmp.il_regret_coef=50"])
     with pytest.raises(CrowdplanError, match="il_regret_coef"):
         A2CMPTrainer(cfg, tmp_path / "g", teacher=GoalSeeker(), progress=False).train()
+
+
+def test_dvl_can_keep_exploratory_steps_out_of_the_memory(tmp_path):
+    # epsilon = 1: every RL step is exploratory, so only the demonstrations stay in E.
+    over = [*DVL_TINY, "dvl.epsilon_start=1", "dvl.epsilon_end=1", "dvl.validation_cases=0"]
+    kept = DVLTrainer(load_config(overrides=[*over, "dvl.store_exploratory=false"]), tmp_path / "a", progress=False)
+    kept.imitation()
+    after_il = len(kept.memory)
+    kept.train()
+    assert len(kept.memory) == after_il
+    every = DVLTrainer(load_config(overrides=over), tmp_path / "b", progress=False)
+    every.train()
+    assert len(every.memory) > after_il

@@ -139,6 +139,7 @@ class DVLConfig:
     epsilon_start: float = 0.5
     epsilon_end: float = 0.1
     epsilon_decay_episodes: int = 4000
+    store_exploratory: bool = True  # false: keep only greedy steps in E, so V is the greedy policy's value
     validation_every: int = 1000
     validation_cases: int = 100
     checkpoint_every: int = 500

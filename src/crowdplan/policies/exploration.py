@@ -25,6 +25,7 @@ class EpsilonGreedy:
     def act(self, obs: Observation, rng: np.random.Generator) -> PolicyOutput:
         out = self.policy.act(obs, rng)
         explore = rng.random(obs.batch_size) < self.epsilon
+        out.extras["explored"] = explore
         if explore.any():
             idx = out.action_index.copy()
             idx[explore] = rng.integers(0, self.actions.n, size=int(explore.sum()))

@@ -143,7 +143,12 @@ class DVLTrainer(TrainingLoop):
         cases = [Case("train", self.episode + j, seed) for j in range(k)]
         for rec in run_episodes(cfg, explorer, cases, self.rng, batch_size=k):
             if qualified(rec):
-                self.memory.push(**transitions(rec, self._encode, cfg))
+                tr = transitions(rec, self._encode, cfg)
+                if not dc.store_exploratory and "explored" in rec.extras:
+                    keep = ~rec.extras["explored"].astype(bool)
+                    tr = {k: v[keep] for k, v in tr.items()}
+                if len(tr["reward"]):
+                    self.memory.push(**tr)
             loss = self.optimise(dc.batches_per_episode)
             self.episode += 1
             yield episode_metrics(rec, self.episode, cfg, **{"train/epsilon": eps, "losses/value": loss})
