@@ -82,3 +82,26 @@ def test_exploration_marks_the_steps_it_took():
     obs = _obs((0.0, 0.0), (4.0, 0.0), (3.0, -3.0), (0.0, 0.0))
     assert EpsilonGreedy(pol, pol.actions, 1.0).act(obs, np.random.default_rng(1)).extras["explored"].all()
     assert not EpsilonGreedy(pol, pol.actions, 0.0).act(obs, np.random.default_rng(1)).extras["explored"].any()
+
+
+def test_nearest_n_lets_a_fixed_input_model_act_in_a_larger_crowd():
+    import pytest
+
+    from crowdplan.errors import CrowdplanError
+    from crowdplan.policies.base import nearest_humans
+
+    cfg = load_config(overrides=["sim.n_humans=1"])
+    net = MLP(value_input_dim(1), (4,), np.random.default_rng(0))
+    pol = DVLPolicy(net, ActionSet(cfg.actions), cfg.reward, cfg.sim)
+    robot = _obs((0.0, 0.0), (4.0, 0.0), (0.0, 0.0), (0.0, 0.0)).robot
+    humans = np.array([[[3.0, 0.0, 0.0, 0.0, 0.3], [0.6, 0.0, -1.0, 0.0, 0.3], [-2.0, 2.0, 0.0, 0.0, 0.3]]])
+    obs = Observation(robot, humans, 0.25)
+    with pytest.raises(CrowdplanError, match="--nearest-n"):
+        pol.act(obs)
+    near = nearest_humans(obs, 1)
+    np.testing.assert_array_equal(near.humans, humans[:, 1:2])
+    pol.crowd = "nearest"
+    q_all = pol.action_values(obs)
+    q_near = pol.action_values(near)
+    # the value reads the nearest human either way; the reward still sees the far ones (no change here)
+    np.testing.assert_allclose(q_all, q_near)

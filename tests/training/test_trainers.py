@@ -168,3 +168,24 @@ def test_dvl_can_keep_exploratory_steps_out_of_the_memory(tmp_path):
     every = DVLTrainer(load_config(overrides=over), tmp_path / "b", progress=False)
     every.train()
     assert len(every.memory) > after_il
+
+
+def test_a2cmp_attention_trains_resumes_and_loads_for_another_crowd_size(tmp_path):
+    cfg = load_config(overrides=[*A2_TINY, "a2cmp.encoder=attention", "sim.n_humans=2"])
+    teacher = GoalSeeker()
+    straight = A2CMPTrainer(cfg, tmp_path / "a", teacher=teacher, progress=False)
+    straight.train()
+    killed = A2CMPTrainer(cfg, tmp_path / "b", teacher=teacher, progress=False)
+    _kill_at(killed, 6)
+    with pytest.raises(_Killed):
+        killed.train()
+    resumed = A2CMPTrainer(cfg, tmp_path / "b", teacher=teacher, resume=True, progress=False)
+    resumed.train()
+    for p1, p2 in zip(straight.learner.parameters(), resumed.learner.parameters(), strict=True):
+        assert torch.equal(p1, p2)
+    pol = load_policy("a2cmp", tmp_path / "a")
+    from crowdplan.rollout import cases_for, run_episodes
+
+    five = load_config(overrides=["sim.n_humans=5"])
+    recs = run_episodes(five, pol, cases_for("val", 2), np.random.default_rng(0))
+    assert recs[0].extras["attention"].shape == (recs[0].steps, 5)

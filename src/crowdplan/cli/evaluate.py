@@ -16,6 +16,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=int, help="number of test cases (default 500)")
     p.add_argument("--phase", choices=("test", "val"), help="case set (default test)")
     p.add_argument("--sample", action="store_true", help="sample actions from the policy instead of greedy (A2CMP)")
+    p.add_argument(
+        "--nearest-n", action="store_true", help="fixed-input DVL/A2CMP models read the nearest humans of larger crowds"
+    )
     p.add_argument("--batch", type=int, default=1, help="episodes stepped at once (1 gives true per-step latency)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--csv", help="write one row per episode to this CSV file")
@@ -31,6 +34,8 @@ def run(args: argparse.Namespace) -> int:
 
     cfg = config_from_args(args)
     policy = make_policy(args.policy, cfg, args.model, mode="sample" if args.sample else "greedy")
+    if args.nearest_n and hasattr(policy, "crowd"):
+        policy.crowd = "nearest"
     result = evaluate(cfg, policy, args.episodes, args.phase, batch_size=args.batch, progress=not args.json)
     if args.csv:
         write_episode_csv(result, cfg, args.csv)

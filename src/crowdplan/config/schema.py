@@ -192,6 +192,7 @@ class A2CMPConfig:
     sync_every_episodes: int = 50  # K: behaviour <- learner
     entropy_coef: float = 0.01  # beta
     critic_coef: float = 0.5  # lambda
+    encoder: str = "mlp"  # mlp: Table 1 | attention: SARL-style pooling over humans, any crowd size (issue 6)
     frame: str = "robot_centric"  # robot_centric | world: input normalisation (docs/paper-choices.md)
     policy_loss: str = "ratio"  # ratio: -min(pi/mu, clip) A, bounded on replayed data | log: Eq. 25 literally
     ratio_clip: float = 2.0  # truncation of pi/mu in the ratio loss
@@ -210,6 +211,12 @@ class A2CMPConfig:
         _choice(self.il_optimizer, "a2cmp.il_optimizer", ("adam", "sgd"))
         _choice(self.policy_loss, "a2cmp.policy_loss", ("ratio", "log"))
         _choice(self.update_per, "a2cmp.update_per", ("minibatch", "experience"))
+        _choice(self.encoder, "a2cmp.encoder", ("mlp", "attention"))
+        _check(
+            self.encoder == "mlp" or self.frame == "robot_centric",
+            "a2cmp.encoder",
+            "the attention encoder reads the robot-centred joint state; set a2cmp.frame=robot_centric",
+        )
         _check(self.ratio_clip > 0, "a2cmp.ratio_clip", "must be positive")
         _check(0.0 <= self.td_lambda <= 1.0, "a2cmp.td_lambda", "must lie in [0, 1]")
         _check(self.il_regret_coef >= 0, "a2cmp.il_regret_coef", "must be non-negative")

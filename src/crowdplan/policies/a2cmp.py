@@ -14,8 +14,8 @@ import torch
 
 from crowdplan import types as T
 from crowdplan.envs.actions import ActionSet
-from crowdplan.policies.base import Observation, PolicyOutput, check_crowd_size
-from crowdplan.policies.features import goal_angle, joint_state, rotate_vectors
+from crowdplan.policies.base import Observation, PolicyOutput, check_crowd_size, nearest_humans
+from crowdplan.policies.features import goal_angle, joint_state, nearest_first, rotate_vectors
 from crowdplan.policies.networks import ActorCritic
 
 
@@ -40,16 +40,21 @@ class A2CMPPolicy:
         self.actions = actions
         self.frame = frame
         self.mode = mode
-        self.n_humans = (net.input_dim - T.ROBOT_DIM) // T.HUMAN_DIM
+        # Attention trunks read any crowd size; Table 1's MLP reads exactly the one it was trained on.
+        self.n_humans = None if getattr(net, "crowd_size_free", False) else (net.input_dim - T.ROBOT_DIM) // T.HUMAN_DIM
         self._frozen: list[np.ndarray] | None = None
+        self.crowd = "exact"  # "nearest": a fixed-input network reads the nearest n_humans of a larger crowd
 
     def freeze(self) -> A2CMPPolicy:
         """Act from a numpy copy of the weights (for trained models that no longer change).
 
         At batch size 1 PyTorch's per-call overhead is most of a decision's cost; the
-        same four matrix products in numpy take a fraction of it.
+        same four matrix products in numpy take a fraction of it. Attention trunks keep
+        the torch path.
         """
         n = self.net
+        if not isinstance(n, ActorCritic):
+            return self
         self._frozen = [
             p.detach().numpy().astype(np.float32).T.copy() if p.dim() == 2 else p.detach().numpy().astype(np.float32)
             for p in (
@@ -67,7 +72,9 @@ class A2CMPPolicy:
 
     def distribution(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
         """Action probabilities (B, K) and state values (B,)."""
-        check_crowd_size(obs, self.n_humans, "A2CMP")
+        if self.n_humans is not None:
+            check_crowd_size(obs, self.n_humans, "A2CMP", nearest=self.crowd == "nearest")
+            obs = nearest_humans(obs, self.n_humans)
         x = joint_state(obs.robot, obs.humans, self.frame).astype(np.float32)
         if self._frozen is not None:
             w1, b1, w2, b2, wa, ba, wc, bc = self._frozen
@@ -83,12 +90,25 @@ class A2CMPPolicy:
             probs = torch.softmax(logits.double(), dim=-1).numpy()
         return probs, value.numpy().astype(np.float64)
 
+    def attention(self, obs: Observation) -> np.ndarray | None:
+        """The last forward pass's attention weights (B, N) in the observation's human order."""
+        alpha = getattr(self.net, "last_attention", None)
+        if alpha is None or alpha.shape != obs.humans.shape[:2]:
+            return None
+        out = np.empty(alpha.shape)
+        # joint_state orders humans nearest first; put each weight back on its human.
+        np.put_along_axis(out, nearest_first(obs.robot, obs.humans), alpha.numpy().astype(np.float64), axis=1)
+        return out
+
     def act(self, obs: Observation, rng: np.random.Generator) -> PolicyOutput:
         probs, value = self.distribution(obs)
         idx = sample_categorical(probs, rng) if self.mode == "sample" else np.argmax(probs, axis=1)
         vel = self.index_velocity(idx, obs.robot)
         frame = goal_angle(obs.robot) if self.frame == "robot_centric" else np.zeros(len(idx))
         extras = {"action_probs": probs, "value": value, "action_frame_rad": frame}
+        att = self.attention(obs) if self._frozen is None else None
+        if att is not None:
+            extras["attention"] = att
         return PolicyOutput(velocities=vel, action_index=idx, extras=extras)
 
     def index_velocity(self, index: np.ndarray, robot: np.ndarray) -> np.ndarray:

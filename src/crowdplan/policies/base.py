@@ -39,15 +39,30 @@ class PolicyOutput:
     extras: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def check_crowd_size(obs: Observation, expected: int, policy: str) -> None:
-    """Fixed-input networks see exactly the number of humans they were trained with."""
-    if obs.humans.shape[1] != expected:
+def check_crowd_size(obs: Observation, expected: int, policy: str, nearest: bool = False) -> None:
+    """Fixed-input networks see exactly the number of humans they were trained with.
+
+    With ``nearest`` a larger crowd is allowed: the network then reads its nearest ``expected``.
+    """
+    n = obs.humans.shape[1]
+    if n != expected and not (nearest and n > expected):
         from crowdplan.errors import CrowdplanError
 
+        hint = "" if n < expected else ", or pass --nearest-n to feed it the nearest humans"
         raise CrowdplanError(
-            f"this {policy} model was trained with {expected} humans but the scene has {obs.humans.shape[1]}; "
-            f"evaluate with --humans {expected} or train a model for this crowd size"
+            f"this {policy} model was trained with {expected} humans but the scene has {n}; "
+            f"evaluate with --humans {expected}{hint}, or train a model for this crowd size"
         )
+
+
+def nearest_humans(obs: Observation, n: int) -> Observation:
+    """The same observation with only each robot's ``n`` nearest humans (nearest first)."""
+    from crowdplan.policies.features import nearest_first
+
+    if obs.humans.shape[1] <= n:
+        return obs
+    order = nearest_first(obs.robot, obs.humans)[:, :n]
+    return Observation(obs.robot, np.take_along_axis(obs.humans, order[..., None], axis=1), obs.time_step_s)
 
 
 @runtime_checkable

@@ -90,6 +90,8 @@ class DVLPolicy:
         self.heading = heading
         self.action_frame = action_frame
         self.n_humans = (value_net.input_dim - len(SELF_FEATURES)) // len(HUMAN_FEATURES)
+        # "nearest": in a larger crowd the value reads the nearest n_humans; R still checks everyone.
+        self.crowd = "exact"
 
     def in_frame(self, action_frame: str) -> DVLPolicy:
         """The same value network acting over actions laid out in another frame."""
@@ -121,7 +123,7 @@ class DVLPolicy:
         Candidates that end the episode (collision or goal) are not bootstrapped:
         their value is the terminal reward alone (CrowdNav adds V(s') there too).
         """
-        check_crowd_size(obs, self.n_humans, "DVL")
+        check_crowd_size(obs, self.n_humans, "DVL", nearest=self.crowd == "nearest")
         dt = obs.time_step_s
         nxt, nxt_h, dmin, reached = lookahead(obs.robot, obs.humans, self.unit_velocities(obs.robot), dt)
         collision = dmin < 0.0
@@ -129,7 +131,8 @@ class DVLPolicy:
         r = total_reward(reward_terms(self.reward_cfg, dmin, collision, reached, no, self.discomfort_dist_m, dt))
         k = nxt.shape[1]
         hum = np.broadcast_to(nxt_h[:, None], (nxt_h.shape[0], k, *nxt_h.shape[1:]))
-        v = self.value_net(value_features(nxt, hum, self.heading).astype(np.float32)).astype(np.float64)
+        feats = value_features(nxt, hum, self.heading)[..., : self.value_net.input_dim]  # humans nearest first
+        v = self.value_net(feats.astype(np.float32)).astype(np.float64)
         gamma = step_discount(self.reward_cfg, dt, obs.robot[:, T.R_VPREF])[:, None]
         return r + gamma * v * ~(collision | reached)
 

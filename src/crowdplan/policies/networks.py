@@ -27,3 +27,21 @@ class ActorCritic(nn.Module):
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         z = torch.relu(self.linear2(torch.relu(self.linear1(x))))
         return self.actor(z), self.critic(z).squeeze(-1)
+
+
+def build_network(
+    encoder: str, input_dim: int, n_actions: int, hidden_sizes: tuple[int, int], architecture: dict | None = None
+) -> nn.Module:
+    """Table 1's MLP (``"mlp"``) or the attention trunk (``"attention"``, any crowd size)."""
+    if encoder == "attention":
+        from crowdplan.policies.attention import AttentionActorCritic
+
+        arch = architecture or {}
+        return AttentionActorCritic(
+            n_actions,
+            hidden_sizes,
+            tuple(arch.get("embed_sizes", (150, 100))),
+            int(arch.get("attention_hidden", 100)),
+            tuple(arch.get("feature_sizes", (100, 50))),
+        )
+    return ActorCritic(input_dim, n_actions, hidden_sizes)

@@ -25,7 +25,7 @@ from crowdplan.envs.actions import ActionSet
 from crowdplan.policies.a2cmp import A2CMPPolicy
 from crowdplan.policies.base import Policy
 from crowdplan.policies.features import joint_state
-from crowdplan.policies.networks import ActorCritic
+from crowdplan.policies.networks import build_network
 from crowdplan.rollout import Case, run_episodes
 from crowdplan.training import checkpoint as ckpt
 from crowdplan.training.common import (
@@ -65,7 +65,7 @@ class A2CMPTrainer(TrainingLoop):
         setup_threads(cfg.seed)
         self.actions = ActionSet(cfg.actions)
         d = joint_state_dim(cfg.sim.n_humans)
-        self.learner = ActorCritic(d, self.actions.n, self.ac.hidden_sizes)  # theta', theta'_v
+        self.learner = build_network(self.ac.encoder, d, self.actions.n, self.ac.hidden_sizes)  # theta', theta'_v
         self.behaviour = copy.deepcopy(self.learner)  # theta, theta_v
         self.optimizer = torch.optim.Adam(self.learner.parameters(), lr=self.ac.lr)
         self.memory = ReplayMemory(
@@ -89,7 +89,7 @@ class A2CMPTrainer(TrainingLoop):
     def _encode(self, robot, humans):
         return joint_state(robot, humans, self.ac.frame)
 
-    def policy(self, mode: str = "greedy", net: ActorCritic | None = None) -> A2CMPPolicy:
+    def policy(self, mode: str = "greedy", net: torch.nn.Module | None = None) -> A2CMPPolicy:
         return A2CMPPolicy(net or self.learner, self.actions, self.ac.frame, mode=mode)
 
     def teacher_view(self) -> Policy:
@@ -226,6 +226,8 @@ class A2CMPTrainer(TrainingLoop):
             "kind": "a2cmp",
             "input_dim": self.learner.input_dim,
             "hidden_sizes": list(self.learner.hidden_sizes),
+            "encoder": self.ac.encoder,
+            "architecture": self.learner.architecture() if self.ac.encoder == "attention" else None,
             "config_toml": to_toml(self.cfg),
             "episode": self.episode,
             "stage": self.stage,

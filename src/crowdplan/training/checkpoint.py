@@ -163,9 +163,12 @@ def load_policy(name: str, model: str | Path | None = None, mode: str = "greedy"
             policy = DVLPolicy(mlp, actions, cfg.reward, cfg.sim, cfg.dvl.heading_feature, cfg.dvl.action_frame)
         else:
             from crowdplan.policies.a2cmp import A2CMPPolicy
-            from crowdplan.policies.networks import ActorCritic
+            from crowdplan.policies.networks import build_network
 
-            net = ActorCritic(meta["input_dim"], actions.n, tuple(meta["hidden_sizes"]))
+            net = build_network(
+                meta.get("encoder") or "mlp", meta["input_dim"], actions.n, tuple(meta["hidden_sizes"]),
+                meta.get("architecture"),
+            )
             net.load_state_dict(unprefixed("model.", tensors))
             policy = A2CMPPolicy(net.eval(), actions, cfg.a2cmp.frame, mode=mode).freeze()
     except (KeyError, RuntimeError) as err:

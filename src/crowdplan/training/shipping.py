@@ -8,7 +8,10 @@ from pathlib import Path
 
 from crowdplan.training.checkpoint import WEIGHTS_DIR, load_checkpoint, save_checkpoint
 
-MODEL_KEYS = ("kind", "input_dim", "hidden_sizes", "config_toml", "episode", "best_validation", "seed", "il_summary")
+MODEL_KEYS = (
+    "kind", "input_dim", "hidden_sizes", "encoder", "architecture", "config_toml", "episode", "best_validation", "seed",
+    "il_summary",
+)
 
 
 def _git_commit(path: Path) -> str | None:

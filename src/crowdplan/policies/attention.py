@@ -1,0 +1,89 @@
+"""A crowd-size-independent actor-critic: SARL-style attention pooling as A2CMP's trunk.
+
+The paper's Table 1 network reads a fixed concatenation of N humans, which its
+conclusion names as a weakness. Here each robot-human pair is embedded by a
+shared MLP, an attention score per human (from its embedding and the crowd's
+mean embedding, as in SARL, Chen et al. 2019) weights a pooled crowd feature,
+and Table 1's two hidden layers and heads act on [robot state, crowd feature].
+The same weights therefore serve any number of humans, including numbers never
+seen in training.
+
+The input is the flat robot-centred joint state of
+:func:`crowdplan.policies.features.joint_state` (9 robot values, then 5 per
+human), so memories, losses and the policy wrapper are shared with the MLP.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from crowdplan import types as T
+
+
+def _mlp(sizes: tuple[int, ...], last_relu: bool) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
+        layers.append(nn.Linear(a, b))
+        if i < len(sizes) - 2 or last_relu:
+            layers.append(nn.ReLU())
+    return nn.Sequential(*layers)
+
+
+class AttentionActorCritic(nn.Module):
+    """Pairwise embedding -> attention pooling -> Table 1's hidden layers -> actor (81) and critic (1)."""
+
+    crowd_size_free = True  # the policy wrapper need not check the number of humans
+    pair_dim = T.ROBOT_DIM + T.HUMAN_DIM + 1  # robot state, one human, their distance
+
+    def __init__(
+        self,
+        n_actions: int = 81,
+        hidden_sizes: tuple[int, int] = (128, 256),
+        embed_sizes: tuple[int, int] = (150, 100),
+        attention_hidden: int = 100,
+        feature_sizes: tuple[int, int] = (100, 50),
+    ) -> None:
+        super().__init__()
+        self.embed = _mlp((self.pair_dim, *embed_sizes), last_relu=True)
+        self.score = _mlp((2 * embed_sizes[-1], attention_hidden, 1), last_relu=False)
+        self.feature = _mlp((embed_sizes[-1], *feature_sizes), last_relu=True)
+        h1, h2 = hidden_sizes
+        self.linear1 = nn.Linear(T.ROBOT_DIM + feature_sizes[-1], h1)
+        self.linear2 = nn.Linear(h1, h2)
+        self.critic = nn.Linear(h2, 1)
+        self.actor = nn.Linear(h2, n_actions)
+        self.n_actions = n_actions
+        self.hidden_sizes = (h1, h2)
+        self.embed_sizes = tuple(embed_sizes)
+        self.attention_hidden = attention_hidden
+        self.feature_sizes = tuple(feature_sizes)
+        self.input_dim = None  # any 9 + 5N
+        self.last_attention: torch.Tensor | None = None
+
+    def architecture(self) -> dict:
+        """What a checkpoint needs to rebuild the network."""
+        return {
+            "embed_sizes": list(self.embed_sizes),
+            "attention_hidden": self.attention_hidden,
+            "feature_sizes": list(self.feature_sizes),
+        }
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Logits (B, 81) and values (B,) of flat joint states (B, 9 + 5N); N may be 0."""
+        robot = x[:, : T.ROBOT_DIM]
+        n = (x.shape[1] - T.ROBOT_DIM) // T.HUMAN_DIM
+        if n == 0:
+            pooled = x.new_zeros(x.shape[0], self.feature_sizes[-1])
+            self.last_attention = x.new_zeros(x.shape[0], 0)
+        else:
+            humans = x[:, T.ROBOT_DIM :].reshape(x.shape[0], n, T.HUMAN_DIM)
+            dist = torch.linalg.vector_norm(humans[..., T.H_PX : T.H_PY + 1], dim=-1, keepdim=True)
+            pair = torch.cat([robot[:, None, :].expand(-1, n, -1), humans, dist], dim=-1)
+            e = self.embed(pair)  # (B, N, E)
+            crowd = e.mean(dim=1, keepdim=True).expand_as(e)
+            alpha = torch.softmax(self.score(torch.cat([e, crowd], dim=-1)).squeeze(-1), dim=-1)  # (B, N)
+            pooled = (alpha[..., None] * self.feature(e)).sum(dim=1)
+            self.last_attention = alpha.detach()
+        z = torch.relu(self.linear2(torch.relu(self.linear1(torch.cat([robot, pooled], dim=-1)))))
+        return self.actor(z), self.critic(z).squeeze(-1)
