@@ -7,7 +7,7 @@ from pathlib import Path
 from crowdplan.config import Config
 from crowdplan.errors import CrowdplanError
 
-POLICY_NAMES = ("orca", "dvl", "a2cmp", "straight")
+POLICY_NAMES = ("orca", "dvl", "a2cmp", "a2cmp_attention", "straight")
 
 
 def make_policy(name: str, cfg: Config, model: str | Path | None = None, mode: str = "greedy"):
@@ -31,4 +31,10 @@ def make_policy(name: str, cfg: Config, model: str | Path | None = None, mode: s
         from crowdplan.training.checkpoint import load_policy
 
         return load_policy(name, model, mode=mode)
+    if name == "a2cmp_attention":  # A2CMP with the attention trunk (any crowd size)
+        from crowdplan.training.checkpoint import WEIGHTS_DIR, load_policy
+
+        policy = load_policy("a2cmp", model or WEIGHTS_DIR / "a2cmp_attention.safetensors", mode=mode)
+        policy.name = name
+        return policy
     raise CrowdplanError(f"unknown policy {name!r}; choose one of {', '.join(POLICY_NAMES)}")
