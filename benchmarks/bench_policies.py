@@ -51,8 +51,8 @@ def main() -> None:
     cfg = load_config()
     states = _states(cfg, 3 if args.quick else 10)
     rows = []
-    targets = {"orca": None, "dvl": 1.0, "a2cmp": 0.1}
-    for name in ("orca", "dvl", "a2cmp"):
+    targets = {"orca": None, "dvl": 1.0, "a2cmp": 0.1, "a2cmp_attention": None, "straight": None}
+    for name in ("orca", "dvl", "a2cmp", "a2cmp_attention", "straight"):
         try:
             policy = make_policy(name, cfg)
         except Exception as err:  # no shipped weights yet: say so instead of failing
@@ -62,9 +62,9 @@ def main() -> None:
         tgt = targets[name]
         rows.append((name, f"{ms:.3f}", f"< {tgt}" if tgt else "-", ("PASS" if ms < tgt else "FAIL") if tgt else ""))
     print(f"decision latency per step, batch 1, {len(states)} test-case states (best of repeats)")
-    print(f"{'policy':<8} {'ms/step':>9} {'target':>8}  verdict")
+    print(f"{'policy':<16} {'ms/step':>9} {'target':>8}  verdict")
     for r in rows:
-        print(f"{r[0]:<8} {r[1]:>9} {r[2]:>8}  {r[3]}")
+        print(f"{r[0]:<16} {r[1]:>9} {r[2]:>8}  {r[3]}")
 
     from crowdplan.training.a2cmp import A2CMPTrainer
     from crowdplan.training.dvl import DVLTrainer
