@@ -57,3 +57,20 @@ def test_policy_acts_for_any_crowd_and_records_attention_per_human():
     flipped = Observation(obs.robot, obs.humans[:, ::-1].copy(), obs.time_step_s)
     att, att_flipped = pol.act(obs, rng).extras["attention"], pol.act(flipped, rng).extras["attention"]
     np.testing.assert_allclose(att_flipped, att[:, ::-1], atol=1e-6)
+
+
+def test_frozen_numpy_attention_matches_torch():
+    torch.manual_seed(3)
+    rng = np.random.default_rng(1)
+    net = build_network("attention", 0, 81, (128, 256))
+    live = A2CMPPolicy(net, ActionSet())
+    frozen = A2CMPPolicy(net, ActionSet()).freeze()
+    for n in (0, 3, 12):
+        obs = _obs(n, rng)
+        p_live, v_live = live.distribution(obs)
+        att_live = live.attention(obs)
+        p_frozen, v_frozen = frozen.distribution(obs)
+        np.testing.assert_allclose(p_frozen, p_live, atol=1e-5)
+        np.testing.assert_allclose(v_frozen, v_live, atol=1e-5)
+        if n:
+            np.testing.assert_allclose(frozen.attention(obs), att_live, atol=1e-6)

@@ -43,17 +43,20 @@ class A2CMPPolicy:
         # Attention trunks read any crowd size; Table 1's MLP reads exactly the one it was trained on.
         self.n_humans = None if getattr(net, "crowd_size_free", False) else (net.input_dim - T.ROBOT_DIM) // T.HUMAN_DIM
         self._frozen: list[np.ndarray] | None = None
+        self._frozen_fn = None  # numpy forward of a frozen attention trunk
+        self._last_attention: np.ndarray | None = None
         self.crowd = "exact"  # "nearest": a fixed-input network reads the nearest n_humans of a larger crowd
 
     def freeze(self) -> A2CMPPolicy:
         """Act from a numpy copy of the weights (for trained models that no longer change).
 
         At batch size 1 PyTorch's per-call overhead is most of a decision's cost; the
-        same four matrix products in numpy take a fraction of it. Attention trunks keep
-        the torch path.
+        same four matrix products in numpy take a fraction of it. Attention trunks use
+        their own numpy forward (:meth:`AttentionActorCritic.numpy_forward`).
         """
         n = self.net
         if not isinstance(n, ActorCritic):
+            self._frozen_fn = n.numpy_forward() if hasattr(n, "numpy_forward") else None
             return self
         self._frozen = [
             p.detach().numpy().astype(np.float32).T.copy() if p.dim() == 2 else p.detach().numpy().astype(np.float32)
@@ -76,6 +79,13 @@ class A2CMPPolicy:
             check_crowd_size(obs, self.n_humans, "A2CMP", nearest=self.crowd == "nearest")
             obs = nearest_humans(obs, self.n_humans)
         x = joint_state(obs.robot, obs.humans, self.frame).astype(np.float32)
+        if self._frozen_fn is not None:
+            logits, value, self._last_attention = self._frozen_fn(x)
+            logits = logits.astype(np.float64)
+            logits -= logits.max(axis=1, keepdims=True)
+            probs = np.exp(logits)
+            probs /= probs.sum(axis=1, keepdims=True)
+            return probs, value.astype(np.float64)
         if self._frozen is not None:
             w1, b1, w2, b2, wa, ba, wc, bc = self._frozen
             z = np.maximum(np.maximum(x @ w1 + b1, 0.0) @ w2 + b2, 0.0)
@@ -92,12 +102,13 @@ class A2CMPPolicy:
 
     def attention(self, obs: Observation) -> np.ndarray | None:
         """The last forward pass's attention weights (B, N) in the observation's human order."""
-        alpha = getattr(self.net, "last_attention", None)
+        alpha = self._last_attention if self._frozen_fn is not None else getattr(self.net, "last_attention", None)
         if alpha is None or alpha.shape != obs.humans.shape[:2]:
             return None
+        alpha = alpha.numpy() if isinstance(alpha, torch.Tensor) else alpha
         out = np.empty(alpha.shape)
         # joint_state orders humans nearest first; put each weight back on its human.
-        np.put_along_axis(out, nearest_first(obs.robot, obs.humans), alpha.numpy().astype(np.float64), axis=1)
+        np.put_along_axis(out, nearest_first(obs.robot, obs.humans), alpha.astype(np.float64), axis=1)
         return out
 
     def act(self, obs: Observation, rng: np.random.Generator) -> PolicyOutput:

@@ -15,6 +15,9 @@ human), so memories, losses and the policy wrapper are shared with the MLP.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
+import numpy as np
 import torch
 from torch import nn
 
@@ -87,3 +90,58 @@ class AttentionActorCritic(nn.Module):
             self.last_attention = alpha.detach()
         z = torch.relu(self.linear2(torch.relu(self.linear1(torch.cat([robot, pooled], dim=-1)))))
         return self.actor(z), self.critic(z).squeeze(-1)
+
+    def numpy_forward(self) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """A float32 numpy copy of :meth:`forward`: ``f(x) -> (logits, values, attention)``.
+
+        At batch size 1 PyTorch's per-call overhead dominates a decision; trained
+        weights do not change, so acting can run on a frozen copy.
+        """
+
+        def layers(seq: nn.Sequential) -> list[tuple[np.ndarray, np.ndarray, bool]]:
+            mods = list(seq)
+            out = []
+            for i, m in enumerate(mods):
+                if isinstance(m, nn.Linear):
+                    relu = i + 1 < len(mods) and isinstance(mods[i + 1], nn.ReLU)
+                    w = m.weight.detach().numpy().astype(np.float32).T.copy()
+                    out.append((w, m.bias.detach().numpy().astype(np.float32), relu))
+            return out
+
+        def run(ls, h):
+            for w, b, relu in ls:
+                h = h @ w + b
+                if relu:
+                    h = np.maximum(h, 0.0)
+            return h
+
+        embed, score, feature = layers(self.embed), layers(self.score), layers(self.feature)
+        head = [
+            (m.weight.detach().numpy().astype(np.float32).T.copy(), m.bias.detach().numpy().astype(np.float32))
+            for m in (self.linear1, self.linear2, self.actor, self.critic)
+        ]
+        n_feat = self.feature_sizes[-1]
+
+        def forward(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            x = np.asarray(x, dtype=np.float32)
+            robot = x[:, : T.ROBOT_DIM]
+            n = (x.shape[1] - T.ROBOT_DIM) // T.HUMAN_DIM
+            if n == 0:
+                pooled, alpha = np.zeros((x.shape[0], n_feat), np.float32), np.zeros((x.shape[0], 0), np.float32)
+            else:
+                humans = x[:, T.ROBOT_DIM :].reshape(x.shape[0], n, T.HUMAN_DIM)
+                dist = np.sqrt((humans[..., T.H_PX : T.H_PY + 1] ** 2).sum(-1, keepdims=True))
+                robots = np.broadcast_to(robot[:, None, :], (x.shape[0], n, T.ROBOT_DIM))
+                pair = np.concatenate([robots, humans, dist], -1)
+                e = run(embed, pair)
+                crowd = np.broadcast_to(e.mean(axis=1, keepdims=True), e.shape)
+                logit = run(score, np.concatenate([e, crowd], -1))[..., 0]
+                logit = logit - logit.max(axis=1, keepdims=True)
+                alpha = np.exp(logit)
+                alpha /= alpha.sum(axis=1, keepdims=True)
+                pooled = (alpha[..., None] * run(feature, e)).sum(axis=1)
+            (w1, b1), (w2, b2), (wa, ba), (wc, bc) = head
+            z = np.maximum(np.maximum(np.concatenate([robot, pooled], -1) @ w1 + b1, 0.0) @ w2 + b2, 0.0)
+            return z @ wa + ba, (z @ wc + bc)[:, 0], alpha
+
+        return forward
