@@ -74,6 +74,22 @@ def _kill_at(trainer, episode):
     trainer.optimise = optimise
 
 
+def _train_kill_resume_a2cmp(cfg, tmp_path):
+    """Train straight through in tmp/a; kill at episode 6 in tmp/b and resume; the weights must match."""
+    teacher = GoalSeeker()
+    straight = A2CMPTrainer(cfg, tmp_path / "a", teacher=teacher, progress=False)
+    straight.train()
+    killed = A2CMPTrainer(cfg, tmp_path / "b", teacher=teacher, progress=False)
+    _kill_at(killed, 6)
+    with pytest.raises(_Killed):
+        killed.train()
+    resumed = A2CMPTrainer(cfg, tmp_path / "b", teacher=teacher, resume=True, progress=False)
+    resumed.train()
+    for p1, p2 in zip(straight.learner.parameters(), resumed.learner.parameters(), strict=True):
+        assert torch.equal(p1, p2)
+    return straight
+
+
 @pytest.mark.parametrize("optimizer", ["sgd", "adam"])
 def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer):
     cfg = load_config(overrides=[*DVL_TINY, f"dvl.rl_optimizer={optimizer}"])
@@ -108,18 +124,8 @@ def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer):
 @pytest.mark.parametrize("update_per", ["minibatch", "experience"])
 def test_a2cmp_with_teacher_and_resume_is_bit_identical(tmp_path, update_per):
     cfg = load_config(overrides=[*A2_TINY, f"a2cmp.update_per={update_per}"])
-    teacher = GoalSeeker()
-    straight = A2CMPTrainer(cfg, tmp_path / "a", teacher=teacher, progress=False)
-    straight.train()
+    straight = _train_kill_resume_a2cmp(cfg, tmp_path)
     assert straight.il_summary["demonstrations"] > 0
-    killed = A2CMPTrainer(cfg, tmp_path / "b", teacher=teacher, progress=False)
-    _kill_at(killed, 6)
-    with pytest.raises(_Killed):
-        killed.train()
-    resumed = A2CMPTrainer(cfg, tmp_path / "b", teacher=teacher, resume=True, progress=False)
-    resumed.train()
-    for p1, p2 in zip(straight.learner.parameters(), resumed.learner.parameters(), strict=True):
-        assert torch.equal(p1, p2)
     pol = load_policy("a2cmp", tmp_path / "a")
     assert pol.name == "a2cmp"
 
@@ -172,17 +178,7 @@ def test_dvl_can_keep_exploratory_steps_out_of_the_memory(tmp_path):
 
 def test_a2cmp_attention_trains_resumes_and_loads_for_another_crowd_size(tmp_path):
     cfg = load_config(overrides=[*A2_TINY, "a2cmp.encoder=attention", "sim.n_humans=2"])
-    teacher = GoalSeeker()
-    straight = A2CMPTrainer(cfg, tmp_path / "a", teacher=teacher, progress=False)
-    straight.train()
-    killed = A2CMPTrainer(cfg, tmp_path / "b", teacher=teacher, progress=False)
-    _kill_at(killed, 6)
-    with pytest.raises(_Killed):
-        killed.train()
-    resumed = A2CMPTrainer(cfg, tmp_path / "b", teacher=teacher, resume=True, progress=False)
-    resumed.train()
-    for p1, p2 in zip(straight.learner.parameters(), resumed.learner.parameters(), strict=True):
-        assert torch.equal(p1, p2)
+    _train_kill_resume_a2cmp(cfg, tmp_path)
     pol = load_policy("a2cmp", tmp_path / "a")
     from crowdplan.rollout import cases_for, run_episodes
 
