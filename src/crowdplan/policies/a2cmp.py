@@ -26,6 +26,14 @@ def sample_categorical(probs: np.ndarray, rng: np.random.Generator) -> np.ndarra
     return np.minimum((cdf < u).sum(axis=1), probs.shape[1] - 1)
 
 
+def _softmax(logits: np.ndarray) -> np.ndarray:
+    """Row-wise softmax in float64 (the numpy inference paths)."""
+    z = logits.astype(np.float64)
+    z -= z.max(axis=1, keepdims=True)
+    p = np.exp(z)
+    return p / p.sum(axis=1, keepdims=True)
+
+
 class A2CMPPolicy:
     """Acts greedily (evaluation, the paper's protocol) or by sampling from pi (training)."""
 
@@ -81,19 +89,11 @@ class A2CMPPolicy:
         x = joint_state(obs.robot, obs.humans, self.frame).astype(np.float32)
         if self._frozen_fn is not None:
             logits, value, self._last_attention = self._frozen_fn(x)
-            logits = logits.astype(np.float64)
-            logits -= logits.max(axis=1, keepdims=True)
-            probs = np.exp(logits)
-            probs /= probs.sum(axis=1, keepdims=True)
-            return probs, value.astype(np.float64)
+            return _softmax(logits), value.astype(np.float64)
         if self._frozen is not None:
             w1, b1, w2, b2, wa, ba, wc, bc = self._frozen
             z = np.maximum(np.maximum(x @ w1 + b1, 0.0) @ w2 + b2, 0.0)
-            logits = (z @ wa + ba).astype(np.float64)
-            logits -= logits.max(axis=1, keepdims=True)
-            probs = np.exp(logits)
-            probs /= probs.sum(axis=1, keepdims=True)
-            return probs, (z @ wc + bc)[:, 0].astype(np.float64)
+            return _softmax(z @ wa + ba), (z @ wc + bc)[:, 0].astype(np.float64)
         x = torch.from_numpy(x)
         with torch.inference_mode():
             logits, value = self.net(x)
