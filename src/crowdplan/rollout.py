@@ -131,7 +131,7 @@ def run_episodes(
         rows = np.flatnonzero(active)
         robot_all = world.state.robot_full()
         humans_all = world.state.humans_observable()
-        obs = Observation(robot_all[rows], humans_all[rows], dt)
+        obs = Observation(robot_all[rows], humans_all[rows], dt, cfg.sim.turn_limit)
         t0 = time.perf_counter()
         out = policy.act(obs, rng)
         if stats is not None:

@@ -46,3 +46,11 @@ def test_impossible_scenario_exits_2(capsys):
 def test_unknown_policy_exits_2(capsys):
     assert main(["evaluate", "--episodes", "1", "--policy", "rrt"]) == 2
     assert "unknown policy 'rrt'" in capsys.readouterr().err
+
+
+def test_unicycle_flag_and_kinematics_mismatch(capsys):
+    assert main(["evaluate", "--policy", "straight", "--unicycle", "--episodes", "2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["success_rate"] >= 0.0
+    assert main(["evaluate", "--policy", "a2cmp", "--unicycle", "--episodes", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "trained for a holonomic robot" in err and "no --unicycle" in err and err.count("\n") == 1

@@ -82,3 +82,19 @@ def test_nearest_maps_each_action_velocity_to_its_index_and_rounds_others():
     np.testing.assert_array_equal(actions.nearest(actions.to_velocity(idx, 2.0), 2.0), idx)
     assert actions.nearest(np.array([0.03, -0.02])) == 0  # almost still: stop
     assert actions.nearest(np.array([0.97, 0.05])) == 1 + 4  # nearly full speed east
+
+
+def test_unicycle_set_is_turns_from_the_heading():
+    from crowdplan.config import SimConfig
+
+    actions = ActionSet(ActionConfig(), SimConfig(kinematics="unicycle"))
+    assert actions.relative and actions.kinematics == "unicycle" and actions.n == 81
+    np.testing.assert_allclose(actions.headings, np.linspace(-math.pi / 4, math.pi / 4, 16))  # CrowdNav's set
+    theta = np.array([math.pi / 2])
+    # heading index 15 is the largest left turn: from north, north-west
+    vel = actions.world_velocity(np.array([1 + 15 * 5 + 4]), np.array([1.0]), theta)
+    np.testing.assert_allclose(vel, [[-math.sqrt(0.5), math.sqrt(0.5)]], atol=1e-12)
+    np.testing.assert_allclose(actions.frame_angle(theta, other=3.0), theta)
+    holo = ActionSet()
+    assert not holo.relative and holo.kinematics == "holonomic"
+    np.testing.assert_allclose(holo.frame_angle(theta, other=0.5), [0.5])

@@ -204,3 +204,19 @@ def test_human_render_mode_runs_headless():
         env.reset(seed=0)
         assert env.step(0)[0].shape == (69,) and env.render() is None
     env.close()
+
+
+def test_unicycle_actions_turn_from_the_heading_and_never_break_the_limit():
+    env = CrowdNavEnv(phase="test", overrides=["sim.n_humans=0", "sim.kinematics=unicycle"])
+    env.reset(options={"case": 0})
+    assert env.state.robot_theta[0] == 0.0  # facing the goal at (4, 0)
+    left_full = 1 + 15 * 5 + 4  # largest left turn, full speed
+    for k in range(1, 5):
+        env.step(left_full)
+        np.testing.assert_allclose(env.state.robot_theta[0], k * np.pi / 4)
+    rng = np.random.default_rng(0)
+    env.reset(options={"case": 1})
+    for _ in range(40):  # random actions: the world would raise on any infeasible turn
+        _, _, term, trunc, _ = env.step(int(rng.integers(env.action_space.n)))
+        if term or trunc:
+            break

@@ -78,3 +78,17 @@ def test_frozen_numpy_path_matches_torch():
     p_np, v_np = A2CMPPolicy(net, ActionSet()).freeze().distribution(obs)
     np.testing.assert_allclose(p_np, p_torch, atol=1e-5)
     np.testing.assert_allclose(v_np, v_torch, atol=1e-5)
+
+
+def test_unicycle_labels_are_relative_to_the_heading():
+    from crowdplan.config import SimConfig
+
+    actions = ActionSet(sim_cfg=SimConfig(kinematics="unicycle"))
+    policy = A2CMPPolicy(ActorCritic(9 + 5), actions, frame="robot_centric")
+    robot = np.array([[0.0, 0.0, 0.0, 0.0, 0.3, 4.0, 0.0, 1.0, 2.0]])  # heading 2 rad, goal along +x
+    ahead = policy.to_world(actions.to_velocity(np.array([1 + 7 * 5 + 4, 1 + 8 * 5 + 4]), 1.0), robot.repeat(2, 0))
+    headings = np.arctan2(ahead[:, 1], ahead[:, 0])
+    np.testing.assert_allclose(headings, 2.0 + np.linspace(-np.pi / 4, np.pi / 4, 16)[[7, 8]])
+    idx = np.arange(actions.n)
+    world = policy.to_world(actions.to_velocity(idx, 1.0), np.repeat(robot, actions.n, 0))
+    np.testing.assert_array_equal(policy.labels(world, np.repeat(robot, actions.n, 0)), idx)

@@ -105,3 +105,20 @@ def test_nearest_n_lets_a_fixed_input_model_act_in_a_larger_crowd():
     q_near = pol.action_values(near)
     # the value reads the nearest human either way; the reward still sees the far ones (no change here)
     np.testing.assert_allclose(q_all, q_near)
+
+
+def test_unicycle_candidates_stay_within_the_turn_limit():
+    from crowdplan.sim.kinematics import turn_violation
+
+    cfg = load_config(overrides=["sim.n_humans=1", "sim.kinematics=unicycle"])
+    net = MLP(value_input_dim(1), (8,), np.random.default_rng(0))
+    for frame in ("world", "goal"):  # a unicycle's actions are turns from its heading whatever the frame
+        pol = DVLPolicy(net, ActionSet(cfg.actions, cfg.sim), cfg.reward, cfg.sim, action_frame=frame)
+        obs = _obs((0.0, 0.0), (4.0, 0.0), (2.0, 1.0), (-1.0, 0.0))
+        obs.robot[0, T.R_THETA] = 2.5
+        cand = pol.unit_velocities(obs.robot)
+        assert cand.shape == (1, 81, 2)
+        assert np.all(turn_violation(cand[0], np.full(81, 2.5), cfg.sim.max_turn_rad) == 0.0)
+        out = pol.act(obs)
+        np.testing.assert_allclose(out.extras["action_frame_rad"], [2.5])
+        assert turn_violation(out.velocities, np.array([2.5]), cfg.sim.max_turn_rad)[0] == 0.0

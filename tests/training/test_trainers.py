@@ -185,3 +185,62 @@ def test_a2cmp_attention_trains_resumes_and_loads_for_another_crowd_size(tmp_pat
     five = load_config(overrides=["sim.n_humans=5"])
     recs = run_episodes(five, pol, cases_for("val", 2), np.random.default_rng(0))
     assert recs[0].extras["attention"].shape == (recs[0].steps, 5)
+
+
+def test_unicycle_dvl_trains_and_teaches_a2cmp_attention_which_loads_only_for_unicycle(tmp_path):
+    from crowdplan.errors import CrowdplanError
+    from crowdplan.policies.dvl import DVLPolicy
+    from crowdplan.policies.features import value_input_dim
+    from crowdplan.policies.mlp import MLP
+    from crowdplan.policies.registry import make_policy
+    from crowdplan.rollout import cases_for, run_episodes
+
+    over = ["sim.kinematics=unicycle", "sim.n_humans=2"]
+    cfg = load_config(overrides=[*DVL_TINY, *A2_TINY, *over, "a2cmp.encoder=attention", "a2cmp.il_regret_coef=50"])
+    DVLTrainer(cfg, tmp_path / "dvl", progress=False).train()
+    assert make_policy("dvl", cfg, tmp_path / "dvl").actions.relative
+    # A tiny trained DVL rarely finishes an episode; a hand-set value (higher nearer the goal) does.
+    net = MLP(value_input_dim(2), (1,), np.random.default_rng(0))
+    net.weights[0][:] = 0.0
+    net.weights[0][0, 0], net.biases[0][:], net.weights[1][:], net.biases[1][:] = -1.0, 10.0, 0.1, 0.0
+    teacher = DVLPolicy(net, ActionSet(cfg.actions, cfg.sim), cfg.reward, cfg.sim)
+    A2CMPTrainer(cfg, tmp_path / "a2", teacher=teacher, progress=False).train()
+    pol = make_policy("a2cmp", cfg, tmp_path / "a2")
+    demos = run_episodes(cfg, teacher, cases_for("test", 2), np.random.default_rng(0))
+    for rec in demos:  # the teacher's actions are exactly the actor's labels: turns from the heading
+        np.testing.assert_array_equal(pol.labels(rec.velocities, rec.robot[:-1]), rec.action_index)
+    recs = run_episodes(cfg, pol, cases_for("test", 3), np.random.default_rng(0))  # the world checks every turn
+    assert all(r.steps > 0 for r in recs)
+    holonomic = load_config(overrides=["sim.n_humans=2"])
+    with pytest.raises(CrowdplanError, match="trained for a unicycle robot"):
+        make_policy("a2cmp", holonomic, tmp_path / "a2")
+
+
+def test_sarl_trains_resumes_bit_identically_and_acts_in_another_crowd_size(tmp_path):
+    from crowdplan.errors import CrowdplanError
+    from crowdplan.policies.registry import make_policy
+    from crowdplan.rollout import cases_for, run_episodes
+
+    cfg = load_config(overrides=[*DVL_TINY, "dvl.value_net=attention", "sim.n_humans=2", "dvl.rl_episodes=8"])
+    straight = DVLTrainer(cfg, tmp_path / "a", progress=False)
+    straight.train()
+    killed = DVLTrainer(cfg, tmp_path / "b", progress=False)
+    _kill_at(killed, 6)
+    with pytest.raises(_Killed):
+        killed.train()
+    resumed = DVLTrainer(cfg, tmp_path / "b", resume=True, progress=False)
+    resumed.train()
+    for w1, w2 in zip(straight.model.parameters(), resumed.model.parameters(), strict=True):
+        np.testing.assert_array_equal(w1, w2)
+    sarl = make_policy("sarl", cfg, tmp_path / "a")
+    assert sarl.name == "sarl" and sarl.crowd_size_free
+    four = load_config(overrides=["sim.n_humans=4"])
+    rec = run_episodes(four, sarl, cases_for("val", 1), np.random.default_rng(0))[0]
+    assert rec.extras["attention"].shape == (rec.steps, 4)
+    np.testing.assert_allclose(rec.extras["attention"].sum(1), 1.0, rtol=1e-5)
+    with pytest.raises(CrowdplanError, match="no SARL weights"):
+        make_policy("sarl", cfg)
+    mlp_run = tmp_path / "mlp"
+    DVLTrainer(load_config(overrides=[*DVL_TINY, "dvl.rl_episodes=2"]), mlp_run, progress=False).train()
+    with pytest.raises(CrowdplanError, match="use --policy dvl"):
+        make_policy("sarl", cfg, mlp_run)

@@ -20,6 +20,11 @@ def add_config_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--humans", type=int, help="number of humans (sim.n_humans)")
     p.add_argument("--scenario", choices=("circle_crossing", "square_crossing"), help="sim.scenario")
+    p.add_argument(
+        "--unicycle",
+        action="store_true",
+        help="unicycle robot: moves along its heading and turns at most sim.max_turn_rad a step",
+    )
     vis = p.add_mutually_exclusive_group()
     vis.add_argument(
         "--visible", dest="visible", action="store_true", default=None, help="robot visible to humans (default)"
@@ -35,6 +40,8 @@ def config_from_args(args: argparse.Namespace, base_overrides: list[str] | None 
         overrides.append(f"sim.n_humans={args.humans}")
     if getattr(args, "scenario", None):
         overrides.append(f"sim.scenario={args.scenario}")
+    if getattr(args, "unicycle", False):
+        overrides.append("sim.kinematics=unicycle")
     if getattr(args, "visible", None) is not None:
         overrides.append(f"sim.robot_visible={'true' if args.visible else 'false'}")
     return load_config(args.config, overrides)

@@ -11,7 +11,11 @@ from crowdplan.cli.common import add_config_args, config_from_args
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("evaluate", help="evaluate a policy on the test protocol (Table 3)")
-    p.add_argument("--policy", default="orca", help="orca, dvl, a2cmp or straight (a baseline that ignores the crowd)")
+    p.add_argument(
+        "--policy",
+        default="orca",
+        help="orca, dvl, sarl, a2cmp, a2cmp_attention or straight (a baseline that ignores the crowd)",
+    )
     p.add_argument("--model", help="run folder or checkpoint (default: the shipped weights)")
     p.add_argument("--episodes", type=int, help="number of test cases (default 500)")
     p.add_argument("--phase", choices=("test", "val"), help="case set (default test)")

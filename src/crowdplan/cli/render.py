@@ -115,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
             many = len(records) > 1
             path = target.with_name(f"{target.stem}_case{rec.case.index}{target.suffix}") if many else target
             written = save_animation(rec, path, fps=args.fps, dpi=args.dpi, stride=args.stride, overlay=args.overlay,
-                                     actions=ActionSet(cfg.actions),
+                                     actions=ActionSet(cfg.actions, cfg.sim),
                                      title=f"{who}: {rec.case.phase} case {rec.case.index}")
             print(f"wrote {written}")
     return 0

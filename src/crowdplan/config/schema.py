@@ -43,13 +43,15 @@ class SimConfig:
     robot_v_pref: float = 1.0
     robot_visible: bool = True  # humans see and avoid the robot (the paper's setting)
     human_policy: str = "orca"  # orca | constant_velocity
-    kinematics: str = "holonomic"  # holonomic (unicycle: see issue 6)
+    kinematics: str = "holonomic"  # holonomic: any velocity | unicycle: moves along its heading, bounded turn
+    max_turn_rad: float = math.pi / 4  # unicycle: largest heading change per time step (CrowdNav's rotation limit)
     discomfort_dist_m: float = 0.2  # separation below this is discomfort
 
     def __post_init__(self) -> None:
         _choice(self.scenario, "sim.scenario", ("circle_crossing", "square_crossing"))
         _choice(self.human_policy, "sim.human_policy", ("orca", "constant_velocity"))
-        _choice(self.kinematics, "sim.kinematics", ("holonomic",))
+        _choice(self.kinematics, "sim.kinematics", ("holonomic", "unicycle"))
+        _check(0 < self.max_turn_rad <= math.pi, "sim.max_turn_rad", "must lie in (0, pi]")
         _check(0 <= self.n_humans <= 500, "sim.n_humans", "must be between 0 and 500")
         _check(self.time_step_s > 0, "sim.time_step_s", "must be positive")
         _check(self.time_limit_s >= self.time_step_s, "sim.time_limit_s", "must be at least one time step")
@@ -59,6 +61,11 @@ class SimConfig:
             _check(getattr(self, key) > 0, f"sim.{key}", "must be positive")
         _check(self.position_noise_m >= 0, "sim.position_noise_m", "must be non-negative")
         _check(self.discomfort_dist_m >= 0, "sim.discomfort_dist_m", "must be non-negative")
+
+    @property
+    def turn_limit(self) -> float | None:
+        """Largest heading change per step, or None for a holonomic robot."""
+        return self.max_turn_rad if self.kinematics == "unicycle" else None
 
     @property
     def max_steps(self) -> int:
@@ -122,6 +129,7 @@ class DVLConfig:
     """Deep V-learning (Algorithm 1; CrowdNav's CADRL training schedule)."""
 
     hidden_sizes: tuple[int, ...] = (150, 100, 100)
+    value_net: str = "mlp"  # mlp: CADRL's MLP on all N humans | attention: SARL's attention pooling (issue 6)
     heading_feature: bool = True  # feed the robot's heading; CrowdNav zeroes it for holonomic robots
     action_frame: str = "world"  # goal: headings laid out from the goal direction | world: from the x axis
     il_episodes: int = 3000
@@ -169,6 +177,7 @@ class DVLConfig:
         _check(self.il_lr > 0 and self.rl_lr > 0, "dvl.rl_lr", "learning rates must be positive")
         _choice(self.rl_optimizer, "dvl.rl_optimizer", ("sgd", "adam"))
         _choice(self.action_frame, "dvl.action_frame", ("world", "goal"))
+        _choice(self.value_net, "dvl.value_net", ("mlp", "attention"))
 
 
 @dataclass(frozen=True)

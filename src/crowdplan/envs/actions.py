@@ -2,28 +2,42 @@
 
 Index 0 is "stop"; index ``1 + h * n_speeds + s`` is heading ``h * 2 pi / n_headings``
 at speed number ``s`` (paper §IV.A: 16 headings x 5 speeds + stop = 81).
+
+For a unicycle robot (``sim.kinematics = "unicycle"``) the headings are turns
+relative to the robot's current heading, evenly spaced over ``+- sim.max_turn_rad``
+(CrowdNav's rotation-limited set: 16 turns in [-pi/4, pi/4] x 5 speeds + stop).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from crowdplan.config import ActionConfig
+from crowdplan.config import ActionConfig, SimConfig
 from crowdplan.sim.world import ActionError
 
 
 class ActionSet:
-    """Velocities of the discrete actions, as fractions of v_pref."""
+    """Velocities of the discrete actions, as fractions of v_pref.
 
-    def __init__(self, cfg: ActionConfig | None = None) -> None:
+    ``relative`` is true for a unicycle robot: the velocities are then in the robot's
+    heading frame and :meth:`frame_angle` turns them into the world frame.
+    """
+
+    def __init__(self, cfg: ActionConfig | None = None, sim_cfg: SimConfig | None = None) -> None:
         cfg = cfg or ActionConfig()
         self.cfg = cfg
+        turn = sim_cfg.turn_limit if sim_cfg is not None else None
+        self.relative = turn is not None
+        self.kinematics = "unicycle" if self.relative else "holonomic"
         i = np.arange(1, cfg.n_speeds + 1)
         if cfg.speed_spacing == "linear":
             speeds = i / cfg.n_speeds  # paper: i/5 v_pref
         else:
             speeds = (np.exp(i / cfg.n_speeds) - 1.0) / (np.e - 1.0)  # CrowdNav's exponential spacing
-        headings = np.arange(cfg.n_headings) * 2.0 * np.pi / cfg.n_headings
+        if self.relative:
+            headings = np.linspace(-turn, turn, cfg.n_headings) if cfg.n_headings > 1 else np.zeros(1)
+        else:
+            headings = np.arange(cfg.n_headings) * 2.0 * np.pi / cfg.n_headings
         self.speed_fractions = speeds
         self.headings = headings
         h, s = np.meshgrid(headings, speeds, indexing="ij")
@@ -41,6 +55,11 @@ class ActionSet:
         """Velocities for v_pref = 1, shape (n, 2)."""
         return self._unit
 
+    def frame_angle(self, robot_theta: np.ndarray, other: np.ndarray | float = 0.0) -> np.ndarray:
+        """Rotation from action frame to world: the heading for a unicycle, else ``other`` (a policy's frame)."""
+        theta = np.asarray(robot_theta, dtype=float)
+        return theta if self.relative else np.broadcast_to(np.asarray(other, dtype=float), theta.shape)
+
     def velocities(self, v_pref: float | np.ndarray = 1.0) -> np.ndarray:
         """All action velocities for a v_pref: (n, 2), or (B, n, 2) for an array of B."""
         v = np.asarray(v_pref, dtype=float)
@@ -57,6 +76,12 @@ class ActionSet:
         if np.any((idx < 0) | (idx >= self.n)):
             raise ActionError(f"action index {index!r} is outside the action set [0, {self.n - 1}]")
         return self._unit[idx] * np.asarray(v_pref, dtype=float)[..., None]
+
+    def world_velocity(self, index, v_pref, angle) -> np.ndarray:
+        """World-frame velocity (B, 2) of action indices whose frame is rotated by ``angle`` (B,)."""
+        vel = self.to_velocity(index, v_pref)
+        c, s = np.cos(angle), np.sin(angle)
+        return np.stack([vel[..., 0] * c - vel[..., 1] * s, vel[..., 0] * s + vel[..., 1] * c], axis=-1)
 
     def nearest(self, velocities: np.ndarray, v_pref: float | np.ndarray = 1.0) -> np.ndarray:
         """Index of the action closest to each velocity (..., 2): labels for imitating another policy."""

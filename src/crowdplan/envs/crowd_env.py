@@ -101,7 +101,11 @@ def advance(world: CrowdWorld, action_set: ActionSet, cfg: Config, indices: np.n
     Returns:
         (events, reward terms {name: (B,)}, rewards (B,), outcome values (B,)).
     """
-    vel = action_set.to_velocity(indices, world.state.robot_v_pref)
+    st = world.state
+    if action_set.relative:  # a unicycle's actions are turns from its heading
+        vel = action_set.world_velocity(indices, st.robot_v_pref, st.robot_theta)
+    else:
+        vel = action_set.to_velocity(indices, st.robot_v_pref)
     events = world.step(vel)
     s = cfg.sim
     terms = reward_terms(
@@ -202,7 +206,7 @@ class CrowdNavEnv(gym.Env):
         self.observation = check_observation_kind(observation)
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.cfg.sim.time_step_s))}
-        self.actions = ActionSet(self.cfg.actions)
+        self.actions = ActionSet(self.cfg.actions, self.cfg.sim)
         self.action_space = spaces.Discrete(self.actions.n)
         self.observation_space = observation_space(self.observation, self.cfg.sim)
         self._world = CrowdWorld(self.cfg.sim, self.cfg.orca, 1)

@@ -74,7 +74,7 @@ class CrowdNavVectorEnv(VectorEnv):
         self.render_mode = render_mode
         fps = max(1, round(1.0 / self.cfg.sim.time_step_s))
         self.metadata = {"autoreset_mode": self.autoreset_mode, "render_modes": ["rgb_array"], "render_fps": fps}
-        self.actions = ActionSet(self.cfg.actions)
+        self.actions = ActionSet(self.cfg.actions, self.cfg.sim)
         self.single_action_space = spaces.Discrete(self.actions.n)
         self.single_observation_space = observation_space(self.observation, self.cfg.sim)
         self.action_space = batch_space(self.single_action_space, num_envs)

@@ -115,7 +115,7 @@ class A2CMPPolicy:
         probs, value = self.distribution(obs)
         idx = sample_categorical(probs, rng) if self.mode == "sample" else np.argmax(probs, axis=1)
         vel = self.index_velocity(idx, obs.robot)
-        frame = goal_angle(obs.robot) if self.frame == "robot_centric" else np.zeros(len(idx))
+        frame = self.frame_angle(obs.robot)
         extras = {"action_probs": probs, "value": value, "action_frame_rad": frame}
         att = self.attention(obs) if self._frozen is None else None
         if att is not None:
@@ -126,11 +126,20 @@ class A2CMPPolicy:
         """World-frame velocities (B, 2) of action labels (B,)."""
         return self.to_world(self.actions.to_velocity(index, robot[:, T.R_VPREF]), robot)
 
+    def frame_angle(self, robot: np.ndarray) -> np.ndarray:
+        """Rotation (...,) of the action frame: the heading (unicycle), the goal direction or 0."""
+        other = goal_angle(robot) if self.frame == "robot_centric" else 0.0
+        return self.actions.frame_angle(robot[..., T.R_THETA], other)
+
     def to_world(self, vel: np.ndarray, robot: np.ndarray) -> np.ndarray:
         """Velocities of the policy's action frame (..., 2) in the world frame."""
-        return rotate_vectors(vel, goal_angle(robot)) if self.frame == "robot_centric" else vel
+        if self.frame == "world" and not self.actions.relative:
+            return vel
+        return rotate_vectors(vel, self.frame_angle(robot))
 
     def labels(self, vel_world: np.ndarray, robot: np.ndarray) -> np.ndarray:
         """The policy's action labels nearest to world-frame velocities (imitation targets)."""
-        vel = rotate_vectors(vel_world, -goal_angle(robot)) if self.frame == "robot_centric" else vel_world
+        vel = vel_world
+        if self.frame != "world" or self.actions.relative:
+            vel = rotate_vectors(vel_world, -self.frame_angle(robot))
         return self.actions.nearest(vel, robot[..., T.R_VPREF])

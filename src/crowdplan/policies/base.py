@@ -16,18 +16,20 @@ class Observation:
         robot: robot full states (B, 9), layout :data:`crowdplan.types.ROBOT_FIELDS`.
         humans: human observable states (B, N, 5), layout :data:`crowdplan.types.HUMAN_FIELDS`.
         time_step_s: control period, needed by lookahead models.
+        max_turn_rad: a unicycle robot's largest heading change per step; None if holonomic.
     """
 
     robot: np.ndarray
     humans: np.ndarray
     time_step_s: float
+    max_turn_rad: float | None = None
 
     @property
     def batch_size(self) -> int:
         return self.robot.shape[0]
 
     def select(self, rows: np.ndarray) -> Observation:
-        return Observation(self.robot[rows], self.humans[rows], self.time_step_s)
+        return Observation(self.robot[rows], self.humans[rows], self.time_step_s, self.max_turn_rad)
 
 
 @dataclass
@@ -62,7 +64,8 @@ def nearest_humans(obs: Observation, n: int) -> Observation:
     if obs.humans.shape[1] <= n:
         return obs
     order = nearest_first(obs.robot, obs.humans)[:, :n]
-    return Observation(obs.robot, np.take_along_axis(obs.humans, order[..., None], axis=1), obs.time_step_s)
+    humans = np.take_along_axis(obs.humans, order[..., None], axis=1)
+    return Observation(obs.robot, humans, obs.time_step_s, obs.max_turn_rad)
 
 
 @runtime_checkable

@@ -18,7 +18,14 @@ from crowdplan.config import RewardConfig, SimConfig
 from crowdplan.envs.actions import ActionSet
 from crowdplan.envs.rewards import reward_terms, step_discount, total_reward
 from crowdplan.policies.base import Observation, PolicyOutput, check_crowd_size
-from crowdplan.policies.features import HUMAN_FEATURES, SELF_FEATURES, goal_angle, rotate_vectors, value_features
+from crowdplan.policies.features import (
+    HUMAN_FEATURES,
+    SELF_FEATURES,
+    goal_angle,
+    nearest_first,
+    rotate_vectors,
+    value_features,
+)
 from crowdplan.policies.mlp import MLP
 from crowdplan.sim.geometry import min_separation
 
@@ -89,7 +96,9 @@ class DVLPolicy:
         self.discomfort_dist_m = sim_cfg.discomfort_dist_m
         self.heading = heading
         self.action_frame = action_frame
-        self.n_humans = (value_net.input_dim - len(SELF_FEATURES)) // len(HUMAN_FEATURES)
+        self.crowd_size_free = getattr(value_net, "crowd_size_free", False)  # SARL's attention value
+        n_in = None if self.crowd_size_free else value_net.input_dim
+        self.n_humans = None if n_in is None else (n_in - len(SELF_FEATURES)) // len(HUMAN_FEATURES)
         # "nearest": in a larger crowd the value reads the nearest n_humans; R still checks everyone.
         self.crowd = "exact"
 
@@ -102,20 +111,23 @@ class DVLPolicy:
         return view
 
     def frame_angle(self, robot: np.ndarray) -> np.ndarray:
-        """Rotation (B,) of the action frame: the goal direction, or 0 for world-frame actions."""
-        return goal_angle(robot) if self.action_frame == "goal" else np.zeros(robot.shape[0])
+        """Rotation (B,) of the action frame: the heading (unicycle), the goal direction, or 0 (world)."""
+        other = goal_angle(robot) if self.action_frame == "goal" else 0.0
+        return self.actions.frame_angle(robot[:, T.R_THETA], other)
 
     def unit_velocities(self, robot: np.ndarray) -> np.ndarray:
-        """World-frame candidate velocities for v_pref = 1: (K, 2), or (B, K, 2) in the goal frame."""
+        """World-frame candidate velocities for v_pref = 1: (K, 2), or (B, K, 2) in a rotated frame."""
         unit = self.actions.unit_velocities
-        if self.action_frame == "world":
+        if self.action_frame == "world" and not self.actions.relative:
             return unit
-        return rotate_vectors(unit[None], goal_angle(robot)[:, None])
+        return rotate_vectors(unit[None], self.frame_angle(robot)[:, None])
 
     def index_velocity(self, index: np.ndarray, robot: np.ndarray) -> np.ndarray:
         """World-frame velocities (B, 2) of action indices (B,) in this policy's action frame."""
         vel = self.actions.to_velocity(index, robot[:, T.R_VPREF])
-        return vel if self.action_frame == "world" else rotate_vectors(vel, goal_angle(robot))
+        if self.action_frame == "world" and not self.actions.relative:
+            return vel
+        return rotate_vectors(vel, self.frame_angle(robot))
 
     def action_values(self, obs: Observation) -> np.ndarray:
         """R(s, a) + gamma^(dt v_pref) V(s'_a) for every action, shape (B, K).
@@ -123,7 +135,8 @@ class DVLPolicy:
         Candidates that end the episode (collision or goal) are not bootstrapped:
         their value is the terminal reward alone (CrowdNav adds V(s') there too).
         """
-        check_crowd_size(obs, self.n_humans, "DVL", nearest=self.crowd == "nearest")
+        if not self.crowd_size_free:
+            check_crowd_size(obs, self.n_humans, "DVL", nearest=self.crowd == "nearest")
         dt = obs.time_step_s
         nxt, nxt_h, dmin, reached = lookahead(obs.robot, obs.humans, self.unit_velocities(obs.robot), dt)
         collision = dmin < 0.0
@@ -131,13 +144,25 @@ class DVLPolicy:
         r = total_reward(reward_terms(self.reward_cfg, dmin, collision, reached, no, self.discomfort_dist_m, dt))
         k = nxt.shape[1]
         hum = np.broadcast_to(nxt_h[:, None], (nxt_h.shape[0], k, *nxt_h.shape[1:]))
-        feats = value_features(nxt, hum, self.heading)[..., : self.value_net.input_dim]  # humans nearest first
+        feats = value_features(nxt, hum, self.heading)  # humans nearest first
+        if not self.crowd_size_free:
+            feats = feats[..., : self.value_net.input_dim]
         v = self.value_net(feats.astype(np.float32)).astype(np.float64)
         gamma = step_discount(self.reward_cfg, dt, obs.robot[:, T.R_VPREF])[:, None]
         return r + gamma * v * ~(collision | reached)
+
+    def attention(self, obs: Observation) -> np.ndarray:
+        """SARL's attention weights (B, N) over the current state's humans, in the observation's order."""
+        self.value_net(value_features(obs.robot, obs.humans, self.heading).astype(np.float32))
+        out = np.empty(obs.humans.shape[:2])
+        alpha = self.value_net.last_attention.astype(np.float64)
+        np.put_along_axis(out, nearest_first(obs.robot, obs.humans), alpha, axis=1)  # features are nearest first
+        return out
 
     def act(self, obs: Observation, rng: np.random.Generator | None = None) -> PolicyOutput:
         q = self.action_values(obs)
         idx = np.argmax(q, axis=1)
         extras = {"action_values": q, "action_frame_rad": self.frame_angle(obs.robot)}
+        if self.crowd_size_free and obs.humans.shape[1]:
+            extras["attention"] = self.attention(obs)
         return PolicyOutput(velocities=self.index_velocity(idx, obs.robot), action_index=idx, extras=extras)

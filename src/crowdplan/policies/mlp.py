@@ -13,50 +13,66 @@ from __future__ import annotations
 import numpy as np
 
 
-class MLP:
-    """ReLU MLP with a scalar output: V(s) for inputs of shape (..., input_dim)."""
+def dense_forward(
+    weights: list[np.ndarray], biases: list[np.ndarray], h: np.ndarray, last_relu: bool
+) -> tuple[np.ndarray, list[np.ndarray]]:
+    """A ReLU stack on rows (M, d_in); returns the output and every layer's input (for :func:`dense_backward`)."""
+    acts = [h]
+    last = len(weights) - 1
+    for i, (w, b) in enumerate(zip(weights, biases, strict=True)):
+        h = h @ w + b
+        if i < last or last_relu:
+            h = np.maximum(h, 0.0)
+        acts.append(h)
+    return h, acts
 
-    def __init__(self, input_dim: int, hidden_sizes: tuple[int, ...], rng: np.random.Generator) -> None:
-        sizes = [input_dim, *hidden_sizes, 1]
-        self.input_dim = input_dim
-        self.hidden_sizes = tuple(hidden_sizes)
-        self.weights: list[np.ndarray] = []
-        self.biases: list[np.ndarray] = []
-        for fan_in, fan_out in zip(sizes[:-1], sizes[1:], strict=True):
-            bound = 1.0 / np.sqrt(fan_in)  # torch.nn.Linear's default initialisation range
-            self.weights.append(rng.uniform(-bound, bound, size=(fan_in, fan_out)).astype(np.float32))
-            self.biases.append(rng.uniform(-bound, bound, size=fan_out).astype(np.float32))
-        self._momentum: list[np.ndarray] | None = None
-        self._adam: tuple[list[np.ndarray], list[np.ndarray], int] | None = None  # first, second moments, steps
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        h = np.asarray(x, dtype=np.float32)
-        shape = h.shape[:-1]
-        h = h.reshape(-1, self.input_dim)
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            h = h @ w + b
-            if i < last:
-                np.maximum(h, 0.0, out=h)
-        return h.reshape(shape)
+def dense_backward(
+    weights: list[np.ndarray], acts: list[np.ndarray], grad: np.ndarray, last_relu: bool
+) -> tuple[list[np.ndarray], np.ndarray]:
+    """Gradients [dW0, db0, dW1, ...] of a stack and the gradient of its input, given d(loss)/d(output)."""
+    grads: list[tuple[np.ndarray, np.ndarray]] = []
+    last = len(weights) - 1
+    for i in range(last, -1, -1):
+        if i < last or last_relu:
+            grad = grad * (acts[i + 1] > 0.0)
+        grads.append((acts[i].T @ grad, grad.sum(axis=0)))
+        grad = grad @ weights[i].T
+    grads.reverse()
+    return [g for pair in grads for g in pair], grad
+
+
+def init_dense(sizes: list[int], rng: np.random.Generator) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Weights (fan_in, fan_out) and biases with torch.nn.Linear's default initialisation range."""
+    weights, biases = [], []
+    for fan_in, fan_out in zip(sizes[:-1], sizes[1:], strict=True):
+        bound = 1.0 / np.sqrt(fan_in)
+        weights.append(rng.uniform(-bound, bound, size=(fan_in, fan_out)).astype(np.float32))
+        biases.append(rng.uniform(-bound, bound, size=fan_out).astype(np.float32))
+    return weights, biases
+
+
+class NumpyRegressor:
+    """Scalar regression network with hand-written gradients and torch-identical SGD and Adam.
+
+    Subclasses provide :meth:`parameters` (a fixed order), :meth:`_mse_grads`
+    (loss and gradients in that order), :meth:`state_dict` and ``_load_params``.
+    """
+
+    _momentum: list[np.ndarray] | None = None
+    _adam: tuple[list[np.ndarray], list[np.ndarray], int] | None = None  # first, second moments, steps
+
+    def parameters(self) -> list[np.ndarray]:
+        raise NotImplementedError
 
     def _mse_grads(self, x: np.ndarray, target: np.ndarray) -> tuple[float, list[np.ndarray]]:
-        """Mean squared error and its gradients, in :meth:`parameters` order."""
-        acts = [np.asarray(x, dtype=np.float32)]
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            z = acts[-1] @ w + b
-            acts.append(np.maximum(z, 0.0) if i < last else z)
-        err = acts[-1][:, 0] - target.astype(np.float32)
-        n = err.shape[0]
-        grad = (2.0 / n) * err[:, None]
-        grads: list[tuple[np.ndarray, np.ndarray]] = []
-        for i in range(last, -1, -1):
-            grads.append((acts[i].T @ grad, grad.sum(axis=0)))
-            if i > 0:
-                grad = (grad @ self.weights[i].T) * (acts[i] > 0.0)
-        grads.reverse()
-        return float(np.mean(err * err)), [g for pair in grads for g in pair]
+        raise NotImplementedError
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        raise NotImplementedError
+
+    def _load_params(self, state: dict[str, np.ndarray]) -> None:
+        raise NotImplementedError
 
     def sgd_mse_step(self, x: np.ndarray, target: np.ndarray, lr: float, momentum: float) -> float:
         """One SGD step on mean squared error; returns the loss before the step."""
@@ -91,19 +107,9 @@ class MLP:
             p -= (lr / c1) * mi / (np.sqrt(vi / c2) + eps)
         return loss
 
-    def parameters(self) -> list[np.ndarray]:
-        return [p for pair in zip(self.weights, self.biases, strict=True) for p in pair]
-
     def reset_optimizer(self) -> None:
         self._momentum = None
         self._adam = None
-
-    def state_dict(self) -> dict[str, np.ndarray]:
-        out = {}
-        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            out[f"layer{i}.weight"] = w
-            out[f"layer{i}.bias"] = b
-        return out
 
     def optimizer_state(self) -> dict[str, np.ndarray]:
         out = {} if self._momentum is None else {f"momentum{i}": m for i, m in enumerate(self._momentum)}
@@ -115,12 +121,7 @@ class MLP:
         return out
 
     def load_state_dict(self, state: dict[str, np.ndarray], optimizer: dict[str, np.ndarray] | None = None) -> None:
-        for i in range(len(self.weights)):
-            w, b = np.asarray(state[f"layer{i}.weight"]), np.asarray(state[f"layer{i}.bias"])
-            if w.shape != self.weights[i].shape or b.shape != self.biases[i].shape:
-                raise KeyError(f"layer{i} has shape {w.shape}, expected {self.weights[i].shape}")
-            self.weights[i] = w.astype(np.float32).copy()
-            self.biases[i] = b.astype(np.float32).copy()
+        self._load_params(state)
         if optimizer:
             def group(prefix: str) -> list[np.ndarray]:
                 count = sum(1 for k in optimizer if k.startswith(prefix) and k[len(prefix) :].isdigit())
@@ -130,6 +131,56 @@ class MLP:
             if "adam_step" in optimizer:
                 self._adam = (group("adam_m"), group("adam_v"), int(np.asarray(optimizer["adam_step"]).reshape(-1)[0]))
 
-    def copy_from(self, other: MLP) -> None:
-        self.weights = [w.copy() for w in other.weights]
-        self.biases = [b.copy() for b in other.biases]
+    def copy_from(self, other: NumpyRegressor) -> None:
+        """Copy another network's weights (not its optimiser state): the target-network sync."""
+        for p, q in zip(self.parameters(), other.parameters(), strict=True):
+            p[...] = q
+
+
+class MLP(NumpyRegressor):
+    """ReLU MLP with a scalar output: V(s) for inputs of shape (..., input_dim)."""
+
+    crowd_size_free = False
+
+    def __init__(self, input_dim: int, hidden_sizes: tuple[int, ...], rng: np.random.Generator) -> None:
+        self.input_dim = input_dim
+        self.hidden_sizes = tuple(hidden_sizes)
+        self.weights, self.biases = init_dense([input_dim, *hidden_sizes, 1], rng)
+        self._momentum = None
+        self._adam = None
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        h = np.asarray(x, dtype=np.float32)
+        shape = h.shape[:-1]
+        h = h.reshape(-1, self.input_dim)
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            h = h @ w + b
+            if i < last:
+                np.maximum(h, 0.0, out=h)
+        return h.reshape(shape)
+
+    def _mse_grads(self, x: np.ndarray, target: np.ndarray) -> tuple[float, list[np.ndarray]]:
+        """Mean squared error and its gradients, in :meth:`parameters` order."""
+        out, acts = dense_forward(self.weights, self.biases, np.asarray(x, dtype=np.float32), last_relu=False)
+        err = out[:, 0] - target.astype(np.float32)
+        grads, _ = dense_backward(self.weights, acts, (2.0 / err.shape[0]) * err[:, None], last_relu=False)
+        return float(np.mean(err * err)), grads
+
+    def parameters(self) -> list[np.ndarray]:
+        return [p for pair in zip(self.weights, self.biases, strict=True) for p in pair]
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        out = {}
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            out[f"layer{i}.weight"] = w
+            out[f"layer{i}.bias"] = b
+        return out
+
+    def _load_params(self, state: dict[str, np.ndarray]) -> None:
+        for i in range(len(self.weights)):
+            w, b = np.asarray(state[f"layer{i}.weight"]), np.asarray(state[f"layer{i}.bias"])
+            if w.shape != self.weights[i].shape or b.shape != self.biases[i].shape:
+                raise KeyError(f"layer{i} has shape {w.shape}, expected {self.weights[i].shape}")
+            self.weights[i] = w.astype(np.float32).copy()
+            self.biases[i] = b.astype(np.float32).copy()

@@ -14,6 +14,7 @@ from crowdplan import types as T
 from crowdplan.config import OrcaConfig
 from crowdplan.policies.base import Observation, PolicyOutput
 from crowdplan.sim.geometry import preferred_velocity
+from crowdplan.sim.kinematics import limit_turn
 from crowdplan.sim.orca import one_step_velocities
 
 
@@ -47,4 +48,5 @@ class OrcaPolicy:
         speed = np.linalg.norm(out, axis=1)
         vmax = robot[:, T.R_VPREF]
         out *= np.where(speed > vmax, vmax / np.maximum(speed, 1e-12), 1.0)[:, None]
+        out = limit_turn(out, robot[:, T.R_THETA], obs.max_turn_rad)  # a unicycle turns toward ORCA's velocity
         return PolicyOutput(velocities=out, action_index=np.full(b, -1))

@@ -12,6 +12,7 @@ import numpy as np
 from crowdplan import types as T
 from crowdplan.policies.base import Observation, PolicyOutput
 from crowdplan.sim.geometry import preferred_velocity
+from crowdplan.sim.kinematics import limit_turn
 
 
 class StraightLinePolicy:
@@ -22,4 +23,5 @@ class StraightLinePolicy:
     def act(self, obs: Observation, rng: np.random.Generator | None = None) -> PolicyOutput:
         r = obs.robot
         vel = preferred_velocity(r[:, [T.R_PX, T.R_PY]], r[:, [T.R_GX, T.R_GY]], r[:, T.R_VPREF])
+        vel = limit_turn(vel, r[:, T.R_THETA], obs.max_turn_rad)
         return PolicyOutput(velocities=vel, action_index=np.full(r.shape[0], -1))

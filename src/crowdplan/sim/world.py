@@ -21,6 +21,7 @@ from crowdplan.config import OrcaConfig, SimConfig
 from crowdplan.errors import CrowdplanError
 from crowdplan.sim.geometry import min_separation
 from crowdplan.sim.humans import OrcaHumans, make_humans
+from crowdplan.sim.kinematics import turn_violation
 from crowdplan.sim.state import CrowdState, EpisodeSpec, StepEvents
 
 # A velocity may exceed v_pref by this relative amount (float32 ORCA output) before it is an error.
@@ -57,6 +58,7 @@ class CrowdWorld:
         # Steps, not float time, decide the time limit: 25 s / 0.25 s = exactly 100 steps.
         self.steps = np.zeros(batch_size, dtype=np.int64)
         self._max_steps = sim_cfg.max_steps
+        self._turn_limit = sim_cfg.turn_limit  # None: holonomic
 
     def reset(self, slot: int, spec: EpisodeSpec) -> None:
         """Start a new episode in one slot."""
@@ -81,9 +83,22 @@ class CrowdWorld:
         """Checked velocities (a fresh array) and their speeds."""
         vel = self._as_velocity_array(robot_vel)
         speed = _sqrt(_add_reduce(vel * vel, axis=1))
-        if (speed <= self.state.robot_v_pref).all():  # the usual case: finite and within v_pref, nothing to clip
-            return vel, speed
-        return self._clip_velocities(vel, speed)
+        if not (speed <= self.state.robot_v_pref).all():  # usually finite and within v_pref: nothing to clip
+            vel, speed = self._clip_velocities(vel, speed)
+        if self._turn_limit is not None:
+            self._check_turns(vel)
+        return vel, speed
+
+    def _check_turns(self, vel: np.ndarray) -> None:
+        """A unicycle robot cannot be asked to turn faster than its limit."""
+        excess = np.where(self.done, 0.0, turn_violation(vel, self.state.robot_theta, self._turn_limit))
+        if np.any(excess > 0):
+            b = int(np.flatnonzero(excess > 0)[0])
+            raise ActionError(
+                f"the unicycle robot can turn at most {self._turn_limit:.3f} rad a step, but the velocity asks "
+                f"for {self._turn_limit + excess[b]:.3f} rad; use the rotation-limited action set "
+                "(ActionSet with sim.kinematics=unicycle) or sim.kinematics.limit_turn"
+            )
 
     def _clip_velocities(self, vel: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reject non-finite or too fast velocities; clip the tolerated float excess so v_pref is a hard limit."""
@@ -176,6 +191,8 @@ class CrowdWorld:
                 vel, speeds = self._clip_velocities(vel, np.array([speed]))
                 ((vx, vy),) = vel.tolist()
                 speed = float(speeds[0])
+        if self._turn_limit is not None:
+            self._check_turns(vel)
         ((rx, ry),) = s.robot_pos.tolist()
         ((gx, gy),) = s.robot_goal.tolist()
         robot_radius = float(s.robot_radius[0])

@@ -63,7 +63,7 @@ class A2CMPTrainer(TrainingLoop):
         self.teacher = teacher
         self.progress = progress
         setup_threads(cfg.seed)
-        self.actions = ActionSet(cfg.actions)
+        self.actions = ActionSet(cfg.actions, cfg.sim)
         d = joint_state_dim(cfg.sim.n_humans)
         self.learner = build_network(self.ac.encoder, d, self.actions.n, self.ac.hidden_sizes)  # theta', theta'_v
         self.behaviour = copy.deepcopy(self.learner)  # theta, theta_v

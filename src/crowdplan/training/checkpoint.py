@@ -152,15 +152,20 @@ def load_policy(name: str, model: str | Path | None = None, mode: str = "greedy"
         raise CheckpointError(f"checkpoint {str(path)!r} carries an unusable config: {err}") from None
     from crowdplan.envs.actions import ActionSet
 
-    actions = ActionSet(cfg.actions)
+    actions = ActionSet(cfg.actions, cfg.sim)
     try:
         if name == "dvl":
             from crowdplan.policies.dvl import DVLPolicy
             from crowdplan.policies.mlp import MLP
 
-            mlp = MLP(meta["input_dim"], tuple(meta["hidden_sizes"]), np.random.default_rng(0))
-            mlp.load_state_dict({k: v.numpy() for k, v in unprefixed("model.", tensors).items()})
-            policy = DVLPolicy(mlp, actions, cfg.reward, cfg.sim, cfg.dvl.heading_feature, cfg.dvl.action_frame)
+            if meta.get("value_net", "mlp") == "attention":
+                from crowdplan.training.dvl import build_value_net
+
+                net = build_value_net(cfg.dvl, 0, np.random.default_rng(0), meta.get("architecture"))
+            else:
+                net = MLP(meta["input_dim"], tuple(meta["hidden_sizes"]), np.random.default_rng(0))
+            net.load_state_dict({k: v.numpy() for k, v in unprefixed("model.", tensors).items()})
+            policy = DVLPolicy(net, actions, cfg.reward, cfg.sim, cfg.dvl.heading_feature, cfg.dvl.action_frame)
         else:
             from crowdplan.policies.a2cmp import A2CMPPolicy
             from crowdplan.policies.networks import build_network

@@ -40,6 +40,20 @@ from crowdplan.training.memory import ReplayMemory
 from crowdplan.training.runs import prepare_run_dir
 
 
+def build_value_net(dc, input_dim: int, rng: np.random.Generator, architecture: dict | None = None):
+    """DVL's value network: CADRL's MLP over a fixed crowd, or SARL's attention network over any crowd."""
+    if dc.value_net == "attention":
+        from crowdplan.policies.attention_value import AttentionValue
+
+        arch = architecture or {}
+        return AttentionValue(
+            rng,
+            **{k: tuple(v) for k, v in arch.items()},
+            **({} if "value_sizes" in arch else {"value_sizes": tuple(dc.hidden_sizes)}),
+        )
+    return MLP(input_dim, dc.hidden_sizes, rng)
+
+
 def epsilon_at(episode: int, start: float, end: float, decay_episodes: int) -> float:
     """Linear decay from start to end over the first ``decay_episodes`` episodes (0-based episode)."""
     if decay_episodes <= 0 or episode >= decay_episodes:
@@ -58,10 +72,10 @@ class DVLTrainer(TrainingLoop):
         self.run_dir = prepare_run_dir(run_dir, cfg, "dvl", resume, overwrite)
         self.progress = progress
         setup_threads(cfg.seed)
-        self.actions = ActionSet(cfg.actions)
+        self.actions = ActionSet(cfg.actions, cfg.sim)
         d = value_input_dim(cfg.sim.n_humans)
-        self.model = MLP(d, self.dc.hidden_sizes, np.random.default_rng(np.random.SeedSequence([cfg.seed, 12])))
-        self.target = MLP(d, self.dc.hidden_sizes, np.random.default_rng(0))
+        self.model = build_value_net(self.dc, d, np.random.default_rng(np.random.SeedSequence([cfg.seed, 12])))
+        self.target = build_value_net(self.dc, d, np.random.default_rng(0))
         self.target.copy_from(self.model)
         self.memory = ReplayMemory(
             self.dc.memory_capacity,
@@ -170,6 +184,8 @@ class DVLTrainer(TrainingLoop):
             "kind": "dvl",
             "input_dim": self.model.input_dim,
             "hidden_sizes": list(self.model.hidden_sizes),
+            "value_net": self.dc.value_net,
+            **({"architecture": self.model.architecture()} if hasattr(self.model, "architecture") else {}),
             "config_toml": to_toml(self.cfg),
             "episode": self.episode,
             "stage": self.stage,
