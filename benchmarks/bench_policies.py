@@ -1,4 +1,4 @@
-"""Decision latency per step of ORCA, DVL and A2CMP, and training cost per episode.
+"""Decision latency per step of ORCA, DVL, SARL and A2CMP, and training cost per episode.
 
 Run: .venv/bin/python benchmarks/bench_policies.py [--quick]
 
@@ -6,6 +6,8 @@ Decision latency is the wall-clock time of one ``policy.act`` on one observation
 measured on real test-case states. Training cost runs a few RL episodes of each trainer
 (DVL with 100 minibatches per episode, as configured by default) in a temporary folder.
 Targets (issue 4): A2CMP < 0.1 ms, DVL < 1 ms per decision (CrowdNav's CADRL: 33 ms).
+SARL (DVL with the attention value) has no shipped weights, so its latency is measured on an
+untrained network of the same size (latency does not depend on the weights).
 """
 
 from __future__ import annotations
@@ -61,6 +63,13 @@ def main() -> None:
         ms = latency(policy, states, cfg.sim.time_step_s, 2 if args.quick else 5) * 1e3
         tgt = targets[name]
         rows.append((name, f"{ms:.3f}", f"< {tgt}" if tgt else "-", ("PASS" if ms < tgt else "FAIL") if tgt else ""))
+    from crowdplan.envs.actions import ActionSet
+    from crowdplan.policies.attention_value import AttentionValue
+    from crowdplan.policies.dvl import DVLPolicy
+
+    sarl = DVLPolicy(AttentionValue(np.random.default_rng(0)), ActionSet(cfg.actions), cfg.reward, cfg.sim)
+    ms = latency(sarl, states, cfg.sim.time_step_s, 2 if args.quick else 5) * 1e3
+    rows.append(("sarl (untrained)", f"{ms:.3f}", "-", ""))
     print(f"decision latency per step, batch 1, {len(states)} test-case states (best of repeats)")
     print(f"{'policy':<16} {'ms/step':>9} {'target':>8}  verdict")
     for r in rows:
@@ -86,6 +95,12 @@ def main() -> None:
         t0 = time.perf_counter()
         tr.train()
         dvl_ep = (time.perf_counter() - t0) / n_eps
+        cfg_s = load_config(overrides=[*over, "dvl.value_net=attention"])
+        tr3 = DVLTrainer(cfg_s, f"{tmp}/sarl", progress=False)
+        tr3.imitation()
+        t0 = time.perf_counter()
+        tr3.train()
+        sarl_ep = (time.perf_counter() - t0) / n_eps
         tr2 = A2CMPTrainer(cfg_t, f"{tmp}/a2", progress=False)
         t0 = time.perf_counter()
         tr2.train()
@@ -94,6 +109,10 @@ def main() -> None:
     print(
         f"dvl    {dvl_ep * 1e3:8.1f} ms/episode (100 minibatches of 100) -> 10000 episodes ~ "
         f"{dvl_ep * 1e4 / 60:.0f} min"
+    )
+    print(
+        f"sarl   {sarl_ep * 1e3:8.1f} ms/episode (100 minibatches of 100) -> 10000 episodes ~ "
+        f"{sarl_ep * 1e4 / 60:.0f} min"
     )
     print(
         f"a2cmp  {a2_ep * 1e3:8.1f} ms/episode (1 minibatch of 100)     -> 10000 episodes ~ {a2_ep * 1e4 / 60:.0f} min"
