@@ -51,6 +51,12 @@ def test_unknown_policy_exits_2(capsys):
 def test_unicycle_flag_and_kinematics_mismatch(capsys):
     assert main(["evaluate", "--policy", "straight", "--unicycle", "--episodes", "2", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["success_rate"] >= 0.0
-    assert main(["evaluate", "--policy", "a2cmp", "--unicycle", "--episodes", "1"]) == 2
+    from crowdplan.training.checkpoint import WEIGHTS_DIR
+
+    shipped = str(WEIGHTS_DIR / "a2cmp.safetensors")
+    assert main(["evaluate", "--policy", "a2cmp", "--model", shipped, "--unicycle", "--episodes", "1"]) == 2
     err = capsys.readouterr().err
     assert "trained for a holonomic robot" in err and "no --unicycle" in err and err.count("\n") == 1
+    assert main(["evaluate", "--policy", "a2cmp", "--unicycle", "--episodes", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "no shipped a2cmp weights for a unicycle robot" in err and err.count("\n") == 1

@@ -238,8 +238,8 @@ def test_sarl_trains_resumes_bit_identically_and_acts_in_another_crowd_size(tmp_
     rec = run_episodes(four, sarl, cases_for("val", 1), np.random.default_rng(0))[0]
     assert rec.extras["attention"].shape == (rec.steps, 4)
     np.testing.assert_allclose(rec.extras["attention"].sum(1), 1.0, rtol=1e-5)
-    with pytest.raises(CrowdplanError, match="no SARL weights"):
-        make_policy("sarl", cfg)
+    with pytest.raises(CrowdplanError, match="no shipped a2cmp weights for a unicycle robot"):
+        make_policy("a2cmp", load_config(overrides=["sim.kinematics=unicycle"]))
     mlp_run = tmp_path / "mlp"
     DVLTrainer(load_config(overrides=[*DVL_TINY, "dvl.rl_episodes=2"]), mlp_run, progress=False).train()
     with pytest.raises(CrowdplanError, match="use --policy dvl"):

@@ -15,7 +15,9 @@ from crowdplan.errors import CrowdplanError
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("render", help="draw trajectories (paper Fig. 5), scenarios (Figs. 1, 3) or animations")
-    p.add_argument("--policy", default="orca", help="orca, dvl, sarl, a2cmp, a2cmp_attention or straight (ignored with --records)")
+    p.add_argument(
+        "--policy", default="orca", help="orca, dvl, sarl, a2cmp, a2cmp_attention or straight (ignored with --records)"
+    )
     p.add_argument("--model", help="run folder or checkpoint (default: the shipped weights)")
     which = p.add_mutually_exclusive_group()
     which.add_argument("--case", type=int, help="the case index to draw (default 0, or the first record)")

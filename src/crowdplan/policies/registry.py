@@ -27,30 +27,34 @@ def make_policy(name: str, cfg: Config, model: str | Path | None = None, mode: s
         from crowdplan.policies.straight import StraightLinePolicy
 
         return StraightLinePolicy()
-    if name in ("dvl", "a2cmp"):
+    if name in ("dvl", "sarl", "a2cmp", "a2cmp_attention"):
         from crowdplan.training.checkpoint import load_policy
 
-        return _check_kinematics(load_policy(name, model, mode=mode), cfg, model)
-    if name == "sarl":  # deep V-learning with SARL's attention value network
-        from crowdplan.training.checkpoint import load_policy
-
-        if model is None:
-            raise CrowdplanError(
-                "no SARL weights ship yet; train them with `crowdplan train dvl --set dvl.value_net=attention` "
-                "and pass --model RUN_DIR"
-            )
-        policy = load_policy("dvl", model, mode=mode)
-        if not policy.crowd_size_free:
+        kind = "dvl" if name in ("dvl", "sarl") else "a2cmp"
+        policy = load_policy(kind, model if model is not None else shipped_weights(name, cfg), mode=mode)
+        if name == "sarl" and not policy.crowd_size_free:
             raise CrowdplanError(f"model {str(model)!r} is a DVL with an MLP value; use --policy dvl for it")
         policy.name = name
         return _check_kinematics(policy, cfg, model)
-    if name == "a2cmp_attention":  # A2CMP with the attention trunk (any crowd size)
-        from crowdplan.training.checkpoint import WEIGHTS_DIR, load_policy
-
-        policy = load_policy("a2cmp", model or WEIGHTS_DIR / "a2cmp_attention.safetensors", mode=mode)
-        policy.name = name
-        return _check_kinematics(policy, cfg, model)
     raise CrowdplanError(f"unknown policy {name!r}; choose one of {', '.join(POLICY_NAMES)}")
+
+
+def shipped_weights(name: str, cfg: Config) -> Path:
+    """The packaged weights of a policy for the scene's kinematics (``<name>_unicycle`` for a unicycle)."""
+    from crowdplan.training.checkpoint import WEIGHTS_DIR
+
+    file = name + ("_unicycle" if cfg.sim.kinematics == "unicycle" else "")
+    path = WEIGHTS_DIR / f"{file}.safetensors"
+    if not path.is_file():
+        how = {"sarl": "crowdplan train dvl --set dvl.value_net=attention"}.get(name, f"crowdplan train {name}")
+        if name == "a2cmp_attention":
+            how = "crowdplan train a2cmp --set a2cmp.encoder=attention"
+        robot = " --unicycle" if cfg.sim.kinematics == "unicycle" else ""
+        raise CrowdplanError(
+            f"no shipped {name} weights for a {cfg.sim.kinematics} robot; train them with `{how}{robot}` "
+            "and pass --model RUN_DIR"
+        )
+    return path
 
 
 def _check_kinematics(policy, cfg: Config, model):
