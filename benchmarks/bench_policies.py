@@ -6,8 +6,7 @@ Decision latency is the wall-clock time of one ``policy.act`` on one observation
 measured on real test-case states. Training cost runs a few RL episodes of each trainer
 (DVL with 100 minibatches per episode, as configured by default) in a temporary folder.
 Targets (issue 4): A2CMP < 0.1 ms, DVL < 1 ms per decision (CrowdNav's CADRL: 33 ms).
-SARL (DVL with the attention value) has no shipped weights, so its latency is measured on an
-untrained network of the same size (latency does not depend on the weights).
+SARL is DVL's lookahead over an attention value network (shipped weights).
 """
 
 from __future__ import annotations
@@ -53,8 +52,8 @@ def main() -> None:
     cfg = load_config()
     states = _states(cfg, 3 if args.quick else 10)
     rows = []
-    targets = {"orca": None, "dvl": 1.0, "a2cmp": 0.1, "a2cmp_attention": None, "straight": None}
-    for name in ("orca", "dvl", "a2cmp", "a2cmp_attention", "straight"):
+    targets = {"orca": None, "dvl": 1.0, "sarl": None, "a2cmp": 0.1, "a2cmp_attention": None, "straight": None}
+    for name in targets:
         try:
             policy = make_policy(name, cfg)
         except Exception as err:  # no shipped weights yet: say so instead of failing
@@ -63,13 +62,6 @@ def main() -> None:
         ms = latency(policy, states, cfg.sim.time_step_s, 2 if args.quick else 5) * 1e3
         tgt = targets[name]
         rows.append((name, f"{ms:.3f}", f"< {tgt}" if tgt else "-", ("PASS" if ms < tgt else "FAIL") if tgt else ""))
-    from crowdplan.envs.actions import ActionSet
-    from crowdplan.policies.attention_value import AttentionValue
-    from crowdplan.policies.dvl import DVLPolicy
-
-    sarl = DVLPolicy(AttentionValue(np.random.default_rng(0)), ActionSet(cfg.actions), cfg.reward, cfg.sim)
-    ms = latency(sarl, states, cfg.sim.time_step_s, 2 if args.quick else 5) * 1e3
-    rows.append(("sarl (untrained)", f"{ms:.3f}", "-", ""))
     print(f"decision latency per step, batch 1, {len(states)} test-case states (best of repeats)")
     print(f"{'policy':<16} {'ms/step':>9} {'target':>8}  verdict")
     for r in rows:
