@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from crowdplan.config import ActionConfig, SimConfig
+from crowdplan.sim.geometry import rotate_vectors
 from crowdplan.sim.world import ActionError
 
 
@@ -79,9 +80,7 @@ class ActionSet:
 
     def world_velocity(self, index, v_pref, angle) -> np.ndarray:
         """World-frame velocity (B, 2) of action indices whose frame is rotated by ``angle`` (B,)."""
-        vel = self.to_velocity(index, v_pref)
-        c, s = np.cos(angle), np.sin(angle)
-        return np.stack([vel[..., 0] * c - vel[..., 1] * s, vel[..., 0] * s + vel[..., 1] * c], axis=-1)
+        return rotate_vectors(self.to_velocity(index, v_pref), angle)
 
     def nearest(self, velocities: np.ndarray, v_pref: float | np.ndarray = 1.0) -> np.ndarray:
         """Index of the action closest to each velocity (..., 2): labels for imitating another policy."""

@@ -15,8 +15,9 @@ import torch
 from crowdplan import types as T
 from crowdplan.envs.actions import ActionSet
 from crowdplan.policies.base import Observation, PolicyOutput, check_crowd_size, nearest_humans
-from crowdplan.policies.features import goal_angle, joint_state, nearest_first, rotate_vectors
+from crowdplan.policies.features import goal_angle, joint_state, nearest_first
 from crowdplan.policies.networks import ActorCritic
+from crowdplan.sim.geometry import rotate_vectors
 
 
 def sample_categorical(probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:

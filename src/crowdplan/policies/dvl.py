@@ -23,11 +23,10 @@ from crowdplan.policies.features import (
     SELF_FEATURES,
     goal_angle,
     nearest_first,
-    rotate_vectors,
     value_features,
 )
 from crowdplan.policies.mlp import MLP
-from crowdplan.sim.geometry import min_separation
+from crowdplan.sim.geometry import min_separation, rotate_vectors
 
 
 def lookahead(

@@ -93,12 +93,6 @@ def goal_angle(robot: np.ndarray) -> np.ndarray:
     return np.arctan2(robot[..., T.R_GY] - robot[..., T.R_PY], robot[..., T.R_GX] - robot[..., T.R_PX])
 
 
-def rotate_vectors(v: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotate 2-vectors (..., 2) counter-clockwise by ``angle`` (...)."""
-    c, s = np.cos(angle), np.sin(angle)
-    return np.stack([v[..., 0] * c - v[..., 1] * s, v[..., 0] * s + v[..., 1] * c], axis=-1)
-
-
 def _wrap(angle: np.ndarray) -> np.ndarray:
     return (angle + np.pi) % (2.0 * np.pi) - np.pi
 

@@ -85,3 +85,9 @@ def preferred_velocity(pos: np.ndarray, goal: np.ndarray, v_pref: np.ndarray) ->
     scale = np.zeros(speed.shape)
     np.divide(speed, dist, out=scale, where=dist > 1e-9)
     return delta * scale[..., None]
+
+
+def rotate_vectors(v: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rotate 2-vectors (..., 2) counter-clockwise by ``angle`` (...)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.stack([v[..., 0] * c - v[..., 1] * s, v[..., 0] * s + v[..., 1] * c], axis=-1)
