@@ -46,9 +46,10 @@ def shipped_weights(name: str, cfg: Config) -> Path:
     file = name + ("_unicycle" if cfg.sim.kinematics == "unicycle" else "")
     path = WEIGHTS_DIR / f"{file}.safetensors"
     if not path.is_file():
-        how = {"sarl": "crowdplan train dvl --set dvl.value_net=attention"}.get(name, f"crowdplan train {name}")
-        if name == "a2cmp_attention":
-            how = "crowdplan train a2cmp --set a2cmp.encoder=attention"
+        how = {
+            "sarl": "crowdplan train dvl --set dvl.value_net=attention",
+            "a2cmp_attention": "crowdplan train a2cmp --set a2cmp.encoder=attention",
+        }.get(name, f"crowdplan train {name}")
         robot = " --unicycle" if cfg.sim.kinematics == "unicycle" else ""
         raise CrowdplanError(
             f"no shipped {name} weights for a {cfg.sim.kinematics} robot; train them with `{how}{robot}` "

@@ -156,14 +156,9 @@ def load_policy(name: str, model: str | Path | None = None, mode: str = "greedy"
     try:
         if name == "dvl":
             from crowdplan.policies.dvl import DVLPolicy
-            from crowdplan.policies.mlp import MLP
+            from crowdplan.training.dvl import build_value_net
 
-            if meta.get("value_net", "mlp") == "attention":
-                from crowdplan.training.dvl import build_value_net
-
-                net = build_value_net(cfg.dvl, 0, np.random.default_rng(0), meta.get("architecture"))
-            else:
-                net = MLP(meta["input_dim"], tuple(meta["hidden_sizes"]), np.random.default_rng(0))
+            net = build_value_net(cfg.dvl, meta["input_dim"], np.random.default_rng(0), meta.get("architecture"))
             net.load_state_dict({k: v.numpy() for k, v in unprefixed("model.", tensors).items()})
             policy = DVLPolicy(net, actions, cfg.reward, cfg.sim, cfg.dvl.heading_feature, cfg.dvl.action_frame)
         else:
