@@ -122,3 +122,44 @@ def test_unicycle_candidates_stay_within_the_turn_limit():
         out = pol.act(obs)
         np.testing.assert_allclose(out.extras["action_frame_rad"], [2.5])
         assert turn_violation(out.velocities, np.array([2.5]), cfg.sim.max_turn_rad)[0] == 0.0
+
+
+class _SlotSpy:
+    """A value 'network' that records its inputs: V = the first human slot's x."""
+
+    input_dim = value_input_dim(2)
+    hidden_sizes = ()
+
+    def __call__(self, x):
+        self.seen = x
+        return x[..., 6].astype(np.float64)
+
+
+def _two_equidistant_humans():
+    robot = np.zeros((1, T.ROBOT_DIM))
+    robot[0, [T.R_PX, T.R_PY, T.R_RADIUS, T.R_GX, T.R_GY, T.R_VPREF]] = [0.0, 0.0, 0.3, 4.0, 0.0, 1.0]
+    # Two standing humans at the same distance ahead-left and ahead-right: a step sideways
+    # reorders them for that candidate's own nearest-first sort.
+    humans = np.array([[[2.0, 1.5, 0.0, 0.0, 0.3], [2.0, -1.5, 0.0, 0.0, 0.3]]])
+    return Observation(robot, humans, 0.25)
+
+
+def test_decision_slot_order_puts_each_human_in_one_slot_for_every_candidate():
+    cfg = load_config(overrides=["sim.n_humans=2"])
+    obs = _two_equidistant_humans()
+    rotated_y = {}
+    for order in ("decision", "candidate"):
+        spy = _SlotSpy()
+        DVLPolicy(spy, ActionSet(cfg.actions), cfg.reward, cfg.sim, slot_order=order).action_values(obs)
+        rotated_y[order] = np.sign(spy.seen[0, :, 7])  # side of the first slot's human, per candidate
+    assert len(set(rotated_y["decision"])) == 1  # the same human in slot 1 for all 81 candidates
+    assert len(set(rotated_y["candidate"])) == 2  # each candidate's own sort swaps them
+
+
+def test_slot_order_is_validated():
+    import pytest
+
+    cfg = load_config()
+    with pytest.raises(ValueError, match="slot_order"):
+        DVLPolicy(MLP(value_input_dim(5), (4,), np.random.default_rng(0)), ActionSet(cfg.actions), cfg.reward,
+                  cfg.sim, slot_order="random")

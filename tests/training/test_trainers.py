@@ -142,7 +142,12 @@ def _tiny_dvl_teacher(cfg):
     from crowdplan.policies.features import value_input_dim
     from crowdplan.policies.mlp import MLP
 
+    # V = -(distance to goal): an untrained but goal-seeking teacher, so its demonstrations end.
     net = MLP(value_input_dim(cfg.sim.n_humans), (8,), np.random.default_rng(0))
+    for p in (*net.weights, *net.biases):
+        p[:] = 0.0
+    net.weights[0][0, 0] = 1.0  # feature 0 is the distance to the goal
+    net.weights[1][0, 0] = -1.0
     return DVLPolicy(net, ActionSet(cfg.actions), cfg.reward, cfg.sim)
 
 

@@ -131,6 +131,7 @@ class DVLConfig:
     hidden_sizes: tuple[int, ...] = (150, 100, 100)
     value_net: str = "mlp"  # mlp: CADRL's MLP on all N humans | attention: SARL's attention pooling (issue 6)
     heading_feature: bool = True  # feed the robot's heading; CrowdNav zeroes it for holonomic robots
+    slot_order: str = "decision"  # decision: one human-to-slot map for all candidates | candidate: each its own
     action_frame: str = "world"  # goal: headings laid out from the goal direction | world: from the x axis
     il_episodes: int = 3000
     il_epochs: int = 50
@@ -148,6 +149,7 @@ class DVLConfig:
     epsilon_end: float = 0.1
     epsilon_decay_episodes: int = 4000
     store_exploratory: bool = True  # false: keep only greedy steps in E, so V is the greedy policy's value
+    exploratory_target: str = "observed"  # observed (Alg. 1) | greedy | truncated | drop; see training/dvl.py
     validation_every: int = 1000
     validation_cases: int = 100
     checkpoint_every: int = 500
@@ -178,6 +180,8 @@ class DVLConfig:
         _choice(self.rl_optimizer, "dvl.rl_optimizer", ("sgd", "adam"))
         _choice(self.action_frame, "dvl.action_frame", ("world", "goal"))
         _choice(self.value_net, "dvl.value_net", ("mlp", "attention"))
+        _choice(self.slot_order, "dvl.slot_order", ("decision", "candidate"))
+        _choice(self.exploratory_target, "dvl.exploratory_target", ("observed", "greedy", "truncated", "drop"))
 
 
 @dataclass(frozen=True)

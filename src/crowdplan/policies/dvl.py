@@ -69,6 +69,13 @@ def lookahead(
 class DVLPolicy:
     """Greedy one-step lookahead on a value network; all B x 81 candidates in one forward pass.
 
+    ``slot_order="decision"`` puts each human in the same input slot for all 81
+    candidates (nearest first as seen from the robot's current position), so the
+    candidates are compared under one slot assignment; ``"candidate"`` sorts each
+    candidate's next state by its own distances, and then candidates that reorder two
+    nearly equidistant humans differ by a permutation of the MLP's input, whose
+    value jumps by fitting error (docs/paper-choices.md).
+
     ``action_frame="goal"`` lays the 16 headings out from the direction of the goal
     (heading 0 points at it) rather than from the world x axis: the value input is
     goal-aligned anyway, the robot can always head straight at its goal, and the
@@ -86,9 +93,13 @@ class DVLPolicy:
         sim_cfg: SimConfig,
         heading: bool = True,
         action_frame: str = "world",
+        slot_order: str = "decision",
     ) -> None:
         if action_frame not in ("world", "goal"):
             raise ValueError(f"action_frame must be 'world' or 'goal', got {action_frame!r}")
+        if slot_order not in ("decision", "candidate"):
+            raise ValueError(f"slot_order must be 'decision' or 'candidate', got {slot_order!r}")
+        self.slot_order = slot_order
         self.value_net = value_net
         self.actions = actions
         self.reward_cfg = reward_cfg
@@ -143,7 +154,11 @@ class DVLPolicy:
         r = total_reward(reward_terms(self.reward_cfg, dmin, collision, reached, no, self.discomfort_dist_m, dt))
         k = nxt.shape[1]
         hum = np.broadcast_to(nxt_h[:, None], (nxt_h.shape[0], k, *nxt_h.shape[1:]))
-        feats = value_features(nxt, hum, self.heading)  # humans nearest first
+        order = None
+        if self.slot_order == "decision" and not self.crowd_size_free and hum.shape[2]:
+            # One slot per human for the whole decision: the stop candidate's nearest-first order.
+            order = np.broadcast_to(nearest_first(obs.robot, nxt_h)[:, None], hum.shape[:3])
+        feats = value_features(nxt, hum, self.heading, order)
         if not self.crowd_size_free:
             feats = feats[..., : self.value_net.input_dim]
         v = self.value_net(feats.astype(np.float32)).astype(np.float64)

@@ -34,10 +34,13 @@ def nearest_first(robot: np.ndarray, humans: np.ndarray) -> np.ndarray:
     return np.argsort(d, axis=-1, kind="stable")
 
 
-def value_features(robot: np.ndarray, humans: np.ndarray, heading: bool = True) -> np.ndarray:
+def value_features(
+    robot: np.ndarray, humans: np.ndarray, heading: bool = True, order: np.ndarray | None = None
+) -> np.ndarray:
     """DVL input: 6 rotated robot features + 7 per human, nearest first. Shape (..., 6 + 7N).
 
     ``heading=False`` zeroes the robot's heading feature, as CrowdNav does for holonomic robots.
+    ``order`` (..., N) overrides the slot of each human (default: nearest first for each state).
     """
     c, s, dg, rot = _frame(robot)
     vx, vy = _rotate(robot[..., T.R_VX], robot[..., T.R_VY], c, s)
@@ -45,7 +48,7 @@ def value_features(robot: np.ndarray, humans: np.ndarray, heading: bool = True) 
     self_f = np.stack([dg, robot[..., T.R_VPREF], theta, robot[..., T.R_RADIUS], vx, vy], axis=-1)
     if humans.shape[-2] == 0:
         return self_f
-    order = nearest_first(robot, humans)
+    order = nearest_first(robot, humans) if order is None else order
     h = np.take_along_axis(humans, order[..., None], axis=-2)
     relx = h[..., T.H_PX] - robot[..., None, T.R_PX]
     rely = h[..., T.H_PY] - robot[..., None, T.R_PY]

@@ -61,6 +61,50 @@ def epsilon_at(episode: int, start: float, end: float, decay_episodes: int) -> f
     return start + (end - start) * episode / decay_episodes
 
 
+def exploratory_targets(tr: dict[str, np.ndarray], extras: dict[str, np.ndarray], dc) -> dict[str, np.ndarray]:
+    """What an epsilon-random step teaches V (``dvl.exploratory_target``).
+
+    ``observed`` (Algorithm 1): its observed r + gamma V(s'), so V learns the value
+    of the epsilon-greedy policy. ``greedy``: the state's target is the greedy
+    lookahead value max_a R(s, a) + gamma V(s'_a) the policy computed when it acted
+    (frozen when stored, as CrowdNav freezes every target), so V estimates the
+    greedy policy it serves rather than paying for random actions it never takes.
+    ``drop`` (``dvl.store_exploratory = false``) leaves such steps out of E.
+    """
+    explored = extras["explored"].astype(bool)
+    if not dc.store_exploratory or dc.exploratory_target == "drop":
+        return {k: v[~explored] for k, v in tr.items()}
+    if dc.exploratory_target == "observed":
+        return tr
+    greedy_value = extras["action_values"].max(axis=1)
+    tr = {k: v.copy() for k, v in tr.items()}
+    if dc.exploratory_target == "greedy":
+        tr["reward"][explored] = greedy_value[explored]
+    else:  # "truncated": each step's target is its greedy segment's return, bootstrapped where exploring begins
+        tr["reward"] = truncated_returns(tr["reward"], tr["discount"], explored, greedy_value, tr["done"][-1] > 0)
+        explored = np.ones_like(explored)
+    tr["done"][explored] = 1.0  # the stored reward is the whole target
+    return tr
+
+
+def truncated_returns(
+    rewards: np.ndarray, discounts: np.ndarray, explored: np.ndarray, greedy_value: np.ndarray, terminal: bool
+) -> np.ndarray:
+    """Watkins-style returns: G_t = r_t + g_t G_{t+1} along greedy steps; G_k = greedy value at an explored step k.
+
+    The last step of a non-terminal episode bootstraps on nothing it knows, so callers
+    pass only episodes that end (goal or collision), as E does.
+    """
+    if not terminal:
+        raise ValueError("truncated returns need an episode that ends at the goal or in a collision")
+    out = np.empty(len(rewards), dtype=np.float64)
+    g = 0.0
+    for t in range(len(rewards) - 1, -1, -1):
+        g = float(greedy_value[t]) if explored[t] else float(rewards[t]) + float(discounts[t]) * g
+        out[t] = g
+    return out.astype(rewards.dtype)
+
+
 class DVLTrainer(TrainingLoop):
     """Algorithm 1. Build with a config and a run folder, then call :meth:`train`."""
 
@@ -97,7 +141,9 @@ class DVLTrainer(TrainingLoop):
     # -- policy views ------------------------------------------------------------------------
     def policy(self) -> DVLPolicy:
         dc = self.dc
-        return DVLPolicy(self.model, self.actions, self.cfg.reward, self.cfg.sim, dc.heading_feature, dc.action_frame)
+        return DVLPolicy(
+            self.model, self.actions, self.cfg.reward, self.cfg.sim, dc.heading_feature, dc.action_frame, dc.slot_order
+        )
 
     def _encode(self, robot, humans):
         return value_features(robot, humans, self.dc.heading_feature)
@@ -158,9 +204,8 @@ class DVLTrainer(TrainingLoop):
         for rec in run_episodes(cfg, explorer, cases, self.rng, batch_size=k):
             if qualified(rec):
                 tr = transitions(rec, self._encode, cfg)
-                if not dc.store_exploratory and "explored" in rec.extras:
-                    keep = ~rec.extras["explored"].astype(bool)
-                    tr = {k: v[keep] for k, v in tr.items()}
+                if "explored" in rec.extras:
+                    tr = exploratory_targets(tr, rec.extras, dc)
                 if len(tr["reward"]):
                     self.memory.push(**tr)
             loss = self.optimise(dc.batches_per_episode)
