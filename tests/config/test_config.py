@@ -83,6 +83,9 @@ def test_bad_types(overrides, fragment):
         (["reward.discomfort_form=paper"], "reward.discomfort_form: 'paper' is not one of cadrl, crowdnav, none"),
         (["orca.max_neighbors=0"], "orca.max_neighbors: must be at least 1"),
         (["seed=-3"], "seed: must be non-negative"),
+        (["dvl.ensemble=0"], "dvl.ensemble: must be at least 1"),
+        (["dvl.ensemble=3", "dvl.value_net=attention"], "dvl.ensemble: ensembles are of MLP values only"),
+        (["dvl.slot_order=random"], "dvl.slot_order: 'random' is not one of decision, candidate"),
     ],
 )
 def test_bad_ranges(overrides, expected):

@@ -90,9 +90,9 @@ def _train_kill_resume_a2cmp(cfg, tmp_path):
     return straight
 
 
-@pytest.mark.parametrize("optimizer", ["sgd", "adam"])
-def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer):
-    cfg = load_config(overrides=[*DVL_TINY, f"dvl.rl_optimizer={optimizer}"])
+@pytest.mark.parametrize("optimizer,members", [("sgd", 1), ("adam", 1), ("sgd", 3)])
+def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer, members):
+    cfg = load_config(overrides=[*DVL_TINY, f"dvl.rl_optimizer={optimizer}", f"dvl.ensemble={members}"])
     straight = DVLTrainer(cfg, tmp_path / "a", progress=False)
     straight.train()
     run = tmp_path / "a"
@@ -119,6 +119,7 @@ def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer):
         DVLTrainer(cfg, run, progress=False)
     policy = load_policy("dvl", run)
     assert policy.name == "dvl"
+    assert getattr(policy.value_net, "members", 1) == members
 
 
 @pytest.mark.parametrize("update_per", ["minibatch", "experience"])

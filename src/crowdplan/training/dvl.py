@@ -51,6 +51,10 @@ def build_value_net(dc, input_dim: int, rng: np.random.Generator, architecture: 
             **{k: tuple(v) for k, v in arch.items()},
             **({} if "value_sizes" in arch else {"value_sizes": tuple(dc.hidden_sizes)}),
         )
+    if dc.ensemble > 1:
+        from crowdplan.policies.ensemble_value import EnsembleMLP
+
+        return EnsembleMLP(input_dim, dc.hidden_sizes, dc.ensemble, rng)
     return MLP(input_dim, dc.hidden_sizes, rng)
 
 
@@ -184,9 +188,15 @@ class DVLTrainer(TrainingLoop):
         if len(self.memory) == 0:
             return float("nan")
         total = 0.0
+        k, size = getattr(self.model, "members", 1), self.dc.batch_size
         for _ in range(n_batches):
-            b = self.memory.sample(self.rng, self.dc.batch_size)
-            y = td_targets(b["reward"], self.target(b["next_state"]), b["done"], b["discount"])
+            if k == 1:
+                b = self.memory.sample(self.rng, size)
+                v_next = self.target(b["next_state"])
+            else:  # one minibatch per ensemble member, each against its own target member
+                b = {key: v.reshape(k, size, *v.shape[1:]) for key, v in self.memory.sample(self.rng, k * size).items()}
+                v_next = self.target.member_values(b["next_state"])
+            y = td_targets(b["reward"], v_next, b["done"], b["discount"])
             if self.dc.rl_optimizer == "adam":
                 total += self.model.adam_mse_step(b["state"], y, self.dc.rl_lr)
             else:
