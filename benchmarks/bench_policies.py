@@ -82,34 +82,31 @@ def main() -> None:
             "a2cmp.validation_cases=0",
         ]
         cfg_t = load_config(overrides=over)
-        tr = DVLTrainer(cfg_t, f"{tmp}/dvl", progress=False)
-        tr.imitation()
-        t0 = time.perf_counter()
-        tr.train()
-        dvl_ep = (time.perf_counter() - t0) / n_eps
-        cfg_s = load_config(overrides=[*over, "dvl.value_net=attention"])
-        tr3 = DVLTrainer(cfg_s, f"{tmp}/sarl", progress=False)
-        tr3.imitation()
-        t0 = time.perf_counter()
-        tr3.train()
-        sarl_ep = (time.perf_counter() - t0) / n_eps
+        members = cfg_t.dvl.ensemble
+        dvl_variants = {
+            f"dvl (ensemble of {members})" if members > 1 else "dvl": [],
+            **({"dvl (one MLP)": ["dvl.ensemble=1"]} if members > 1 else {}),
+            "sarl": ["dvl.ensemble=1", "dvl.value_net=attention"],
+        }
+        per_episode = {}
+        for label, extra in dvl_variants.items():
+            tr = DVLTrainer(load_config(overrides=[*over, *extra]), f"{tmp}/{len(per_episode)}", progress=False)
+            tr.imitation()
+            t0 = time.perf_counter()
+            tr.train()
+            per_episode[label] = (time.perf_counter() - t0) / n_eps
         tr2 = A2CMPTrainer(cfg_t, f"{tmp}/a2", progress=False)
         t0 = time.perf_counter()
         tr2.train()
         a2_ep = (time.perf_counter() - t0) / n_eps
     print(f"\ntraining cost per RL episode ({n_eps} early episodes; early episodes run longer than late ones)")
+    for label, sec in per_episode.items():
+        batches = "100 minibatches of 100"
+        print(f"{label:<22} {sec * 1e3:8.1f} ms/episode ({batches}) -> 10000 episodes ~ {sec * 1e4 / 60:.0f} min")
     print(
-        f"dvl    {dvl_ep * 1e3:8.1f} ms/episode (100 minibatches of 100) -> 10000 episodes ~ "
-        f"{dvl_ep * 1e4 / 60:.0f} min"
+        f"{'a2cmp':<22} {a2_ep * 1e3:8.1f} ms/episode (1 minibatch of 100)     -> 10000 episodes ~ "
+        f"{a2_ep * 1e4 / 60:.0f} min"
     )
-    print(
-        f"sarl   {sarl_ep * 1e3:8.1f} ms/episode (100 minibatches of 100) -> 10000 episodes ~ "
-        f"{sarl_ep * 1e4 / 60:.0f} min"
-    )
-    print(
-        f"a2cmp  {a2_ep * 1e3:8.1f} ms/episode (1 minibatch of 100)     -> 10000 episodes ~ {a2_ep * 1e4 / 60:.0f} min"
-    )
-
 
 if __name__ == "__main__":
     main()

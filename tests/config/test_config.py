@@ -84,7 +84,6 @@ def test_bad_types(overrides, fragment):
         (["orca.max_neighbors=0"], "orca.max_neighbors: must be at least 1"),
         (["seed=-3"], "seed: must be non-negative"),
         (["dvl.ensemble=0"], "dvl.ensemble: must be at least 1"),
-        (["dvl.ensemble=3", "dvl.value_net=attention"], "dvl.ensemble: ensembles are of MLP values only"),
         (["dvl.slot_order=random"], "dvl.slot_order: 'random' is not one of decision, candidate"),
     ],
 )

@@ -131,7 +131,7 @@ class DVLConfig:
     hidden_sizes: tuple[int, ...] = (150, 100, 100)
     value_net: str = "mlp"  # mlp: CADRL's MLP on all N humans | attention: SARL's attention pooling (issue 6)
     heading_feature: bool = True  # feed the robot's heading; CrowdNav zeroes it for holonomic robots
-    ensemble: int = 1  # K > 1: V is the mean of K MLPs trained side by side (policies/ensemble_value.py)
+    ensemble: int = 3  # MLP value: the mean of K MLPs trained side by side (policies/ensemble_value.py); SARL: one
     slot_order: str = "decision"  # decision: one human-to-slot map for all candidates | candidate: each its own
     action_frame: str = "world"  # goal: headings laid out from the goal direction | world: from the x axis
     il_episodes: int = 3000
@@ -183,7 +183,6 @@ class DVLConfig:
         _choice(self.value_net, "dvl.value_net", ("mlp", "attention"))
         _choice(self.slot_order, "dvl.slot_order", ("decision", "candidate"))
         _check(self.ensemble >= 1, "dvl.ensemble", "must be at least 1")
-        _check(self.ensemble == 1 or self.value_net == "mlp", "dvl.ensemble", "ensembles are of MLP values only")
         _choice(self.exploratory_target, "dvl.exploratory_target", ("observed", "greedy", "truncated", "drop"))
 
 

@@ -7,6 +7,7 @@ weights, optimiser buffers, replay memory, RNG states) and one JSON document
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import tempfile
@@ -158,7 +159,11 @@ def load_policy(name: str, model: str | Path | None = None, mode: str = "greedy"
             from crowdplan.policies.dvl import DVLPolicy
             from crowdplan.training.dvl import build_value_net
 
-            net = build_value_net(cfg.dvl, meta["input_dim"], np.random.default_rng(0), meta.get("architecture"))
+            # The member count is in the weights (stacked (K, in, out) layers); older checkpoints hold one MLP.
+            first = tensors.get("model.layer0.weight")
+            members = int(first.shape[0]) if first is not None and first.dim() == 3 else 1
+            dc = dataclasses.replace(cfg.dvl, ensemble=members)
+            net = build_value_net(dc, meta["input_dim"], np.random.default_rng(0), meta.get("architecture"))
             net.load_state_dict({k: v.numpy() for k, v in unprefixed("model.", tensors).items()})
             policy = DVLPolicy(
                 net, actions, cfg.reward, cfg.sim, cfg.dvl.heading_feature, cfg.dvl.action_frame, cfg.dvl.slot_order

@@ -51,7 +51,7 @@ def build_value_net(dc, input_dim: int, rng: np.random.Generator, architecture: 
             **{k: tuple(v) for k, v in arch.items()},
             **({} if "value_sizes" in arch else {"value_sizes": tuple(dc.hidden_sizes)}),
         )
-    if dc.ensemble > 1:
+    if dc.ensemble > 1:  # SARL's attention value above is always one network
         from crowdplan.policies.ensemble_value import EnsembleMLP
 
         return EnsembleMLP(input_dim, dc.hidden_sizes, dc.ensemble, rng)
@@ -240,6 +240,7 @@ class DVLTrainer(TrainingLoop):
             "input_dim": self.model.input_dim,
             "hidden_sizes": list(self.model.hidden_sizes),
             "value_net": self.dc.value_net,
+            "ensemble": getattr(self.model, "members", 1),
             **({"architecture": self.model.architecture()} if hasattr(self.model, "architecture") else {}),
             "config_toml": to_toml(self.cfg),
             "episode": self.episode,
