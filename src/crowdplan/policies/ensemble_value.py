@@ -13,13 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from crowdplan.policies.mlp import NumpyRegressor, init_dense
+from crowdplan.policies.mlp import MLP, init_dense
 
 
-class EnsembleMLP(NumpyRegressor):
-    """K ReLU MLPs of the same sizes side by side; ``__call__`` gives their mean value."""
+class EnsembleMLP(MLP):
+    """K ReLU MLPs of the same sizes side by side; ``__call__`` gives their mean value.
 
-    crowd_size_free = False
+    Parameters, ``state_dict`` and loading are :class:`MLP`'s, on stacked arrays.
+    """
 
     def __init__(self, input_dim: int, hidden_sizes: tuple[int, ...], members: int, rng: np.random.Generator) -> None:
         if members < 1:
@@ -78,21 +79,3 @@ class EnsembleMLP(NumpyRegressor):
         grads.reverse()
         # The sum of the members' losses, so each member steps exactly as it would alone.
         return float(np.mean(err * err)), [g for pair in grads for g in pair]
-
-    def parameters(self) -> list[np.ndarray]:
-        return [p for pair in zip(self.weights, self.biases, strict=True) for p in pair]
-
-    def state_dict(self) -> dict[str, np.ndarray]:
-        out = {}
-        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            out[f"layer{i}.weight"] = w
-            out[f"layer{i}.bias"] = b
-        return out
-
-    def _load_params(self, state: dict[str, np.ndarray]) -> None:
-        for i in range(len(self.weights)):
-            w, b = np.asarray(state[f"layer{i}.weight"]), np.asarray(state[f"layer{i}.bias"])
-            if w.shape != self.weights[i].shape or b.shape != self.biases[i].shape:
-                raise KeyError(f"layer{i} has shape {w.shape}, expected {self.weights[i].shape}")
-            self.weights[i] = w.astype(np.float32).copy()
-            self.biases[i] = b.astype(np.float32).copy()
