@@ -73,7 +73,8 @@ def exploratory_targets(tr: dict[str, np.ndarray], extras: dict[str, np.ndarray]
     lookahead value max_a R(s, a) + gamma V(s'_a) the policy computed when it acted
     (frozen when stored, as CrowdNav freezes every target), so V estimates the
     greedy policy it serves rather than paying for random actions it never takes.
-    ``drop`` (``dvl.store_exploratory = false``) leaves such steps out of E.
+    ``truncated``: every step's target is :func:`truncated_returns` of its episode.
+    ``drop`` (the same as ``dvl.store_exploratory = false``) leaves such steps out of E.
     """
     explored = extras["explored"].astype(bool)
     if not dc.store_exploratory or dc.exploratory_target == "drop":
