@@ -90,9 +90,10 @@ def _train_kill_resume_a2cmp(cfg, tmp_path):
     return straight
 
 
-@pytest.mark.parametrize("optimizer,members", [("sgd", 1), ("adam", 1), ("sgd", 3)])
-def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer, members):
-    cfg = load_config(overrides=[*DVL_TINY, f"dvl.rl_optimizer={optimizer}", f"dvl.ensemble={members}"])
+@pytest.mark.parametrize("optimizer,members,average", [("sgd", 1, 0), ("adam", 1, 0), ("sgd", 3, 0), ("sgd", 3, 4)])
+def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer, members, average):
+    over = [f"dvl.rl_optimizer={optimizer}", f"dvl.ensemble={members}", f"dvl.weight_average_episodes={average}"]
+    cfg = load_config(overrides=[*DVL_TINY, *over])
     straight = DVLTrainer(cfg, tmp_path / "a", progress=False)
     straight.train()
     run = tmp_path / "a"
@@ -111,6 +112,8 @@ def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer, members
     resumed.train()
     for w1, w2 in zip(straight.model.parameters(), resumed.model.parameters(), strict=True):
         np.testing.assert_array_equal(w1, w2)
+    for w1, w2 in zip(straight.evaluated_net().parameters(), resumed.evaluated_net().parameters(), strict=True):
+        np.testing.assert_array_equal(w1, w2)
     rows_b = [json.loads(line) for line in (tmp_path / "b" / "metrics.jsonl").read_text().splitlines()]
     assert [r["episode"] for r in rows_b] == list(range(1, 13))
     assert rows_b == rows
@@ -120,6 +123,23 @@ def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer, members
     policy = load_policy("dvl", run)
     assert policy.name == "dvl"
     assert getattr(policy.value_net, "members", 1) == members
+    # What is shipped is what was validated: the weight average when one is kept.
+    shipped = load_policy("dvl", run / "checkpoints" / "last.safetensors").value_net.parameters()
+    for w1, w2 in zip(straight.evaluated_net().parameters(), shipped, strict=True):
+        np.testing.assert_array_equal(w1, w2)
+    if average:
+        assert any(not np.array_equal(w1, w2) for w1, w2 in zip(straight.model.parameters(), shipped, strict=True))
+
+
+def test_dvl_weight_average_is_an_exponential_average_of_the_live_weights(tmp_path):
+    cfg = load_config(overrides=[*DVL_TINY, "dvl.weight_average_episodes=4"])
+    trainer = DVLTrainer(cfg, tmp_path / "w", progress=False)
+    avg = [p.copy() for p in trainer.evaluated_net().parameters()]
+    for p in trainer.model.parameters():
+        p += 1.0
+    trainer.update_average()
+    for a0, a1, w in zip(avg, trainer.evaluated_net().parameters(), trainer.model.parameters(), strict=True):
+        np.testing.assert_allclose(a1, a0 + 0.25 * (w - a0), rtol=1e-6)
 
 
 @pytest.mark.parametrize("update_per", ["minibatch", "experience"])
@@ -159,6 +179,27 @@ def test_a2cmp_regret_imitation_scores_the_actor_labels_with_the_dvl_teacher(tmp
     assert view.action_frame == "goal" and trainer.teacher.action_frame == "world"  # the teacher is not changed
     trainer.train()
     assert trainer.il_summary["expected_regret"] >= 0.0
+
+
+def test_a2cmp_dagger_relabels_the_actors_own_states_with_the_teachers_choice(tmp_path):
+    from crowdplan.policies.base import Observation
+    from crowdplan.rollout import Case, run_episodes
+    from crowdplan.training.imitation import relabel_arrays
+
+    over = ["a2cmp.il_regret_coef=50", "a2cmp.rl_episodes=0", "a2cmp.dagger_rounds=2", "a2cmp.dagger_episodes=3"]
+    cfg = load_config(overrides=[*A2_TINY, *over, "a2cmp.dagger_epochs=1"])
+    trainer = A2CMPTrainer(cfg, tmp_path / "d", teacher=_tiny_dvl_teacher(cfg), progress=False)
+    trainer.train()
+    rounds = trainer.il_summary["dagger"]
+    assert [r["round"] for r in rounds] == [1, 2]
+    assert rounds[0]["samples"] < rounds[1]["samples"] == trainer.il_summary["samples"]
+    # The actor's states carry the teacher's argmax there (goal frame: teacher index = actor label).
+    view = trainer.teacher_view()
+    rec = run_episodes(cfg, trainer.policy("greedy"), [Case("train", 0, 99)], np.random.default_rng(0))[0]
+    data = relabel_arrays([rec], trainer._encode, cfg, view, trainer.policy().labels, view.action_values)
+    q = view.action_values(Observation(rec.robot[:-1], rec.humans[:-1], rec.time_step_s))
+    assert np.array_equal(data["action"], q.argmax(axis=1))
+    assert np.allclose(data["regret"].min(axis=1), 0.0) and len(data["value"]) == rec.steps
 
 
 def test_a2cmp_regret_imitation_needs_a_value_teacher(tmp_path):

@@ -155,6 +155,7 @@ class DVLConfig:
     validation_cases: int = 100
     checkpoint_every: int = 500
     parallel_episodes: int = 1  # episodes collected at once between updates
+    weight_average_episodes: int = 0  # H > 0: validate, keep and ship an average of the weights over ~H episodes
 
     def __post_init__(self) -> None:
         _check(
@@ -172,6 +173,7 @@ class DVLConfig:
             "parallel_episodes",
         ):
             _check(getattr(self, key) >= 1, f"dvl.{key}", "must be at least 1")
+        _check(self.weight_average_episodes >= 0, "dvl.weight_average_episodes", "must be non-negative (0 is off)")
         for key in ("il_episodes", "rl_episodes", "batches_per_episode", "validation_cases", "epsilon_decay_episodes"):
             _check(getattr(self, key) >= 0, f"dvl.{key}", "must be non-negative")
         _check(
@@ -196,6 +198,9 @@ class A2CMPConfig:
     il_lr: float = 0.01
     il_regret_coef: float = 200.0  # k: adds k E_pi[max Q - Q(a)] of the DVL teacher to imitation; 0: labels only
     il_optimizer: str = "sgd"  # sgd (momentum 0.9) | adam, for imitation; the paper gives only the rate
+    dagger_rounds: int = 0  # after imitation: rounds of DAgger (actor's own states relabelled by the teacher)
+    dagger_episodes: int = 500  # actor episodes per DAgger round
+    dagger_epochs: int = 10  # epochs over the aggregated data after each round
     imitation: bool = True  # False gives the ablation "A2CMP without IL"
     rl_episodes: int = 10000  # M
     lr: float = 0.001
@@ -244,8 +249,9 @@ class A2CMPConfig:
             "checkpoint_every",
         ):
             _check(getattr(self, key) >= 1, f"a2cmp.{key}", "must be at least 1")
-        for key in ("il_episodes", "rl_episodes", "minibatches_per_episode", "validation_cases"):
+        for key in ("il_episodes", "rl_episodes", "minibatches_per_episode", "validation_cases", "dagger_rounds"):
             _check(getattr(self, key) >= 0, f"a2cmp.{key}", "must be non-negative")
+        _check(self.dagger_episodes >= 1 and self.dagger_epochs >= 1, "a2cmp.dagger_episodes", "must be at least 1")
         _check(self.lr > 0 and self.il_lr > 0, "a2cmp.lr", "learning rates must be positive")
         _check(
             self.entropy_coef >= 0 and self.critic_coef >= 0, "a2cmp.entropy_coef", "coefficients must be non-negative"

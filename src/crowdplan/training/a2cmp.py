@@ -36,7 +36,12 @@ from crowdplan.training.common import (
     stream_seed,
     transitions,
 )
-from crowdplan.training.imitation import collect_demonstrations, demonstration_arrays, imitate_actor_critic
+from crowdplan.training.imitation import (
+    collect_demonstrations,
+    demonstration_arrays,
+    imitate_actor_critic,
+    relabel_arrays,
+)
 from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import a2cmp_losses, lambda_returns
 from crowdplan.training.memory import ReplayMemory
@@ -124,17 +129,12 @@ class A2CMPTrainer(TrainingLoop):
         # Labels come from the teacher's velocities, expressed in the actor's action frame.
         q = teacher.action_values if self.ac.il_regret_coef > 0 else None
         data = demonstration_arrays(recs, self._encode, cfg, label=self.policy().labels, action_values=q)
-        hist = imitate_actor_critic(
-            self.learner,
-            self.ac.il_optimizer,
-            data,
-            self.ac.il_epochs,
-            self.ac.il_lr,
-            self.ac.batch_size,
-            self.ac.critic_coef,
-            self.rng,
-            regret_coef=self.ac.il_regret_coef,
-        )
+        hist = self._fit(data, self.ac.il_epochs)
+        dagger = []
+        for k in range(self.ac.dagger_rounds):
+            data, row = self._dagger_round(k, data, teacher, q)
+            hist = self._fit(data, self.ac.dagger_epochs)
+            dagger.append({**row, **(hist[-1] if hist else {})})
         self.behaviour.load_state_dict(self.learner.state_dict())
         succ = sum(r.outcome.name == "SUCCESS" for r in recs)
         self.il_summary = {
@@ -142,9 +142,44 @@ class A2CMPTrainer(TrainingLoop):
             "teacher_success_of_qualified": succ / len(recs),
             "samples": len(data["state"]),
             **(hist[-1] if hist else {}),
+            **({"dagger": dagger} if dagger else {}),
         }
         self.stage = "rl"
         self._save("last")
+
+    def _fit(self, data: dict[str, np.ndarray], epochs: int) -> list[dict]:
+        return imitate_actor_critic(
+            self.learner,
+            self.ac.il_optimizer,
+            data,
+            epochs,
+            self.ac.il_lr,
+            self.ac.batch_size,
+            self.ac.critic_coef,
+            self.rng,
+            regret_coef=self.ac.il_regret_coef,
+        )
+
+    def _dagger_round(self, k: int, data: dict, teacher: Policy, q) -> tuple[dict, dict]:
+        """One DAgger round (Ross et al., 2011): the greedy actor drives, the teacher labels its states.
+
+        Imitation alone trains on the teacher's states only; the actor's small mistakes take it
+        to states the teacher never visits, where nothing taught it to avoid a collision.
+        Returns the data aggregated with the new states and a summary of the round.
+        """
+        n = self.ac.dagger_episodes
+        cases = [Case("train", k * n + i, stream_seed(self.cfg.seed, "dagger")) for i in range(n)]
+        recs = run_episodes(self.cfg, self.policy("greedy"), cases, self.rng, batch_size=16)
+        kept = [r for r in recs if qualified(r)]
+        row = {
+            "round": k + 1,
+            "actor_success": sum(r.outcome.name == "SUCCESS" for r in recs) / n,
+            "actor_collision": sum(r.outcome.name == "COLLISION" for r in recs) / n,
+        }
+        if kept:
+            new = relabel_arrays(kept, self._encode, self.cfg, teacher, self.policy().labels, q)
+            data = {key: np.concatenate([data[key], new[key]]) for key in data}
+        return data, {**row, "samples": len(data["state"])}
 
     def store(self, rec) -> None:
         """Eq. 19 targets with the learner critic at storage time; only qualified episodes (line 13)."""

@@ -15,7 +15,15 @@ from crowdplan.rollout import EpisodeRecord, cases_for, run_episodes
 from crowdplan.types import R_VPREF, Outcome
 
 # Training case streams: Case("train", i, seed * 16 + STREAM) keeps every stage's episodes disjoint.
-STREAMS = {"orca_demos": 1, "dvl_rl": 2, "dvl_demos": 3, "a2cmp_rl": 4, "a2cmp_noil_rl": 5, "validation": 0}
+STREAMS = {
+    "orca_demos": 1,
+    "dvl_rl": 2,
+    "dvl_demos": 3,
+    "a2cmp_rl": 4,
+    "a2cmp_noil_rl": 5,
+    "dagger": 6,
+    "validation": 0,
+}
 
 
 def stream_seed(seed: int, stream: str) -> int:

@@ -126,6 +126,11 @@ class DVLTrainer(TrainingLoop):
         self.model = build_value_net(self.dc, d, np.random.default_rng(np.random.SeedSequence([cfg.seed, 12])))
         self.target = build_value_net(self.dc, d, np.random.default_rng(0))
         self.target.copy_from(self.model)
+        # Polyak average of the weights (dvl.weight_average_episodes): what is validated and kept.
+        self.average = None
+        if self.dc.weight_average_episodes > 0:
+            self.average = build_value_net(self.dc, d, np.random.default_rng(0))
+            self.average.copy_from(self.model)
         self.memory = ReplayMemory(
             self.dc.memory_capacity,
             {
@@ -144,11 +149,35 @@ class DVLTrainer(TrainingLoop):
             self._load(self.run_dir / "checkpoints" / "last.safetensors")
 
     # -- policy views ------------------------------------------------------------------------
-    def policy(self) -> DVLPolicy:
+    def policy(self, net=None) -> DVLPolicy:
         dc = self.dc
         return DVLPolicy(
-            self.model, self.actions, self.cfg.reward, self.cfg.sim, dc.heading_feature, dc.action_frame, dc.slot_order
+            net or self.model,
+            self.actions,
+            self.cfg.reward,
+            self.cfg.sim,
+            dc.heading_feature,
+            dc.action_frame,
+            dc.slot_order,
         )
+
+    def evaluated_net(self):
+        """The network validation scores and checkpoints ship: the weight average when one is kept."""
+        return self.average if self.average is not None else self.model
+
+    def update_average(self) -> None:
+        """avg <- avg + (w - avg) / H after every RL episode: an exponential average over ~H episodes.
+
+        Why: the lookahead ranks 81 candidates whose values differ by about the size of the
+        network's fitting noise; SGD's last iterate carries that noise, an average of recent
+        iterates much less (Polyak and Juditsky, 1992). Acting in training keeps the live
+        weights, so Algorithm 1 itself is unchanged.
+        """
+        if self.average is None:
+            return
+        rate = 1.0 / self.dc.weight_average_episodes
+        for p, q in zip(self.average.parameters(), self.model.parameters(), strict=True):
+            p += rate * (q - p)
 
     def _encode(self, robot, humans):
         return value_features(robot, humans, self.dc.heading_feature)
@@ -176,6 +205,8 @@ class DVLTrainer(TrainingLoop):
         for r in recs:
             self.memory.push(**transitions(r, self._encode, cfg))
         self.target.copy_from(self.model)
+        if self.average is not None:
+            self.average.copy_from(self.model)
         self.il_summary = {
             "demonstrations": len(recs),
             "samples": len(data["state"]),
@@ -220,6 +251,7 @@ class DVLTrainer(TrainingLoop):
                 if len(tr["reward"]):
                     self.memory.push(**tr)
             loss = self.optimise(dc.batches_per_episode)
+            self.update_average()
             self.episode += 1
             yield episode_metrics(rec, self.episode, cfg, **{"train/epsilon": eps, "losses/value": loss})
 
@@ -228,14 +260,14 @@ class DVLTrainer(TrainingLoop):
             self.target.copy_from(self.model)  # line 13
 
     def greedy_policy(self) -> DVLPolicy:
-        return self.policy()
+        return self.policy(self.evaluated_net())
 
     # -- checkpoints -------------------------------------------------------------------------
     def _save(self, which: str) -> None:
         def t(arrays: dict, prefix: str) -> dict:
             return {f"{prefix}{k}": torch.from_numpy(np.ascontiguousarray(v)) for k, v in arrays.items()}
 
-        tensors = t(self.model.state_dict(), "model.")
+        tensors = t(self.evaluated_net().state_dict(), "model.")
         meta = {
             "kind": "dvl",
             "input_dim": self.model.input_dim,
@@ -250,6 +282,8 @@ class DVLTrainer(TrainingLoop):
             "seed": self.cfg.seed,
         }
         if which == "last":
+            if self.average is not None:  # "model." holds the average; training resumes from the live weights
+                tensors.update(t(self.model.state_dict(), "live."))
             tensors.update(t(self.target.state_dict(), "target."))
             tensors.update(t(self.model.optimizer_state(), "optim."))
             tensors.update(t(self.memory.state_arrays(), "memory."))
@@ -268,7 +302,17 @@ class DVLTrainer(TrainingLoop):
         def a(prefix: str) -> dict:
             return {k: v.numpy() for k, v in ckpt.unprefixed(prefix, tensors).items()}
 
-        self.model.load_state_dict(a("model."), a("optim."))
+        live = a("live.")
+        if (self.average is not None) != bool(live):
+            from crowdplan.errors import CrowdplanError
+
+            raise CrowdplanError(
+                f"{path} was {'' if live else 'not '}written with dvl.weight_average_episodes > 0; "
+                "resume with the run's own config.toml"
+            )
+        self.model.load_state_dict(live or a("model."), a("optim."))
+        if self.average is not None:
+            self.average.load_state_dict(a("model."))
         self.target.load_state_dict(a("target."))
         self.memory.load_arrays(a("memory."))
         self.rng = ckpt.rng_from_json(meta["rng"])

@@ -61,6 +61,39 @@ def demonstration_arrays(
     return out
 
 
+def relabel_arrays(
+    recs: list[EpisodeRecord],
+    encode: Callable,
+    cfg: Config,
+    teacher: Policy,
+    label: Callable,
+    action_values: Callable | None = None,
+) -> dict[str, np.ndarray]:
+    """DAgger's data: the student's own states, labelled with what the teacher would do there.
+
+    Value targets are the discounted returns the student earned, so the critic learns the
+    student's values on its own state distribution. Same fields as :func:`demonstration_arrays`.
+    """
+    states, actions, values, regrets = [], [], [], []
+    for r in recs:
+        obs = Observation(r.robot[:-1], r.humans[:-1], r.time_step_s)
+        gamma = float(step_discount(cfg.reward, r.time_step_s, r.robot[0, R_VPREF]))
+        states.append(encode(r.robot[:-1], r.humans[:-1]))
+        actions.append(label(teacher.act(obs).velocities, r.robot[:-1]))
+        values.append(discounted_returns(r.rewards, gamma))
+        if action_values is not None:
+            q = action_values(obs)
+            regrets.append(q.max(axis=1, keepdims=True) - q)
+    out = {
+        "state": np.concatenate(states).astype(np.float32),
+        "action": np.concatenate(actions).astype(np.int64),
+        "value": np.concatenate(values).astype(np.float32),
+    }
+    if action_values is not None:
+        out["regret"] = np.concatenate(regrets).astype(np.float32)
+    return out
+
+
 def _batches(n: int, batch_size: int, rng: np.random.Generator):
     order = rng.permutation(n)
     for i in range(0, n, batch_size):
