@@ -163,3 +163,37 @@ def test_slot_order_is_validated():
     with pytest.raises(ValueError, match="slot_order"):
         DVLPolicy(MLP(value_input_dim(5), (4,), np.random.default_rng(0)), ActionSet(cfg.actions), cfg.reward,
                   cfg.sim, slot_order="random")
+
+
+def _mirror_obs(obs):
+    robot, humans = obs.robot.copy(), obs.humans.copy()
+    for i in (T.R_PY, T.R_VY, T.R_GY):
+        robot[..., i] *= -1
+    robot[..., T.R_THETA] *= -1
+    humans[..., [T.H_PY, T.H_VY]] *= -1
+    return Observation(robot, humans, obs.time_step_s)
+
+
+def test_mirror_averaged_values_are_symmetric_under_reflection_of_the_scene():
+    from crowdplan.policies.features import mirror_features, value_features
+
+    cfg = load_config(overrides=["sim.n_humans=2"])
+    rng = np.random.default_rng(3)
+    net = MLP(value_input_dim(2), (16, 16), rng)  # random weights: not symmetric by themselves
+    robot = np.zeros((1, T.ROBOT_DIM))
+    robot[0, [T.R_PX, T.R_PY, T.R_VX, T.R_VY, T.R_RADIUS, T.R_GX, T.R_VPREF, T.R_THETA]] = [
+        -4.0, 0.0, 0.6, 0.3, 0.3, 4.0, 1.0, 0.46,
+    ]
+    humans = np.array([[[-1.0, 0.8, 0.2, -0.7, 0.3], [1.5, -1.7, -0.5, 0.4, 0.3]]])
+    obs = Observation(robot, humans, 0.25)
+    # The sign flips are a reflection of the features: features of the mirrored scene.
+    f = value_features(obs.robot, obs.humans)
+    m = _mirror_obs(obs)
+    np.testing.assert_allclose(mirror_features(f), value_features(m.robot, m.humans), atol=1e-12)
+    # Headings k 2pi/16 reflect to -k; speeds stay. Mirror-averaged Q is exactly symmetric; plain Q is not.
+    acts = ActionSet(cfg.actions)
+    perm = np.array([0] + [1 + ((-h) % 16) * 5 + s for h in range(16) for s in range(5)])
+    for mirror, symmetric in ((True, True), (False, False)):
+        pol = DVLPolicy(net, acts, cfg.reward, cfg.sim, mirror=mirror)
+        q, qm = pol.action_values(obs), pol.action_values(m)
+        assert np.allclose(q[0, perm], qm[0], atol=1e-6) is symmetric

@@ -142,9 +142,9 @@ def test_dvl_weight_average_is_an_exponential_average_of_the_live_weights(tmp_pa
         np.testing.assert_allclose(a1, a0 + 0.25 * (w - a0), rtol=1e-6)
 
 
-@pytest.mark.parametrize("update_per", ["minibatch", "experience"])
-def test_a2cmp_with_teacher_and_resume_is_bit_identical(tmp_path, update_per):
-    cfg = load_config(overrides=[*A2_TINY, f"a2cmp.update_per={update_per}"])
+@pytest.mark.parametrize("update_per,optimizer", [("minibatch", "adam"), ("experience", "adam"), ("minibatch", "sgd")])
+def test_a2cmp_with_teacher_and_resume_is_bit_identical(tmp_path, update_per, optimizer):
+    cfg = load_config(overrides=[*A2_TINY, f"a2cmp.update_per={update_per}", f"a2cmp.rl_optimizer={optimizer}"])
     straight = _train_kill_resume_a2cmp(cfg, tmp_path)
     assert straight.il_summary["demonstrations"] > 0
     pol = load_policy("a2cmp", tmp_path / "a")

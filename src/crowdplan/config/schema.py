@@ -155,6 +155,8 @@ class DVLConfig:
     validation_cases: int = 100
     checkpoint_every: int = 500
     parallel_episodes: int = 1  # episodes collected at once between updates
+    mirror_average: bool = False  # V = (V(s) + V(mirror s)) / 2 in the lookahead and the TD targets
+    mirror_augment: bool = False  # mirror each TD minibatch row with probability 1/2 (the scene's symmetry)
     weight_average_episodes: int = 0  # H > 0: validate, keep and ship an average of the weights over ~H episodes
 
     def __post_init__(self) -> None:
@@ -204,6 +206,7 @@ class A2CMPConfig:
     imitation: bool = True  # False gives the ablation "A2CMP without IL"
     rl_episodes: int = 10000  # M
     lr: float = 0.001
+    rl_optimizer: str = "adam"  # adam | sgd (momentum 0.9), for reinforcement learning; the paper gives only the rate
     batch_size: int = 100  # L
     minibatches_per_episode: int = 1  # N
     td_lambda: float = 1.0  # 1: Monte-Carlo return of the stored episode; 0: Eq. 19's one-step target
@@ -229,6 +232,7 @@ class A2CMPConfig:
         )
         _choice(self.frame, "a2cmp.frame", ("robot_centric", "world"))
         _choice(self.il_optimizer, "a2cmp.il_optimizer", ("adam", "sgd"))
+        _choice(self.rl_optimizer, "a2cmp.rl_optimizer", ("adam", "sgd"))
         _choice(self.policy_loss, "a2cmp.policy_loss", ("ratio", "log"))
         _choice(self.update_per, "a2cmp.update_per", ("minibatch", "experience"))
         _choice(self.encoder, "a2cmp.encoder", ("mlp", "attention"))

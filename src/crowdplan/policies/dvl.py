@@ -22,6 +22,7 @@ from crowdplan.policies.features import (
     HUMAN_FEATURES,
     SELF_FEATURES,
     goal_angle,
+    mirror_features,
     nearest_first,
     value_features,
 )
@@ -66,6 +67,18 @@ def lookahead(
     return nxt, nxt_h, dmin, reached
 
 
+def mirrored_value(net, feats: np.ndarray) -> np.ndarray:
+    """(V(s) + V(M s)) / 2 in one forward pass: M reflects the scene across the robot-goal line.
+
+    Why: the lookahead ranks candidates whose values differ by about the network's fitting
+    error; a state and its mirror image have the same true value but partly independent
+    errors, so their mean ranks the candidates with less noise (docs/paper-choices.md).
+    """
+    both = np.concatenate([feats, mirror_features(feats)], axis=0)
+    v = net(both)
+    return 0.5 * (v[: len(feats)] + v[len(feats) :])
+
+
 class DVLPolicy:
     """Greedy one-step lookahead on a value network; all B x 81 candidates in one forward pass.
 
@@ -94,12 +107,14 @@ class DVLPolicy:
         heading: bool = True,
         action_frame: str = "world",
         slot_order: str = "decision",
+        mirror: bool = False,
     ) -> None:
         if action_frame not in ("world", "goal"):
             raise ValueError(f"action_frame must be 'world' or 'goal', got {action_frame!r}")
         if slot_order not in ("decision", "candidate"):
             raise ValueError(f"slot_order must be 'decision' or 'candidate', got {slot_order!r}")
         self.slot_order = slot_order
+        self.mirror = mirror
         self.value_net = value_net
         self.actions = actions
         self.reward_cfg = reward_cfg
@@ -161,9 +176,13 @@ class DVLPolicy:
         feats = value_features(nxt, hum, self.heading, order)
         if not self.crowd_size_free:
             feats = feats[..., : self.value_net.input_dim]
-        v = self.value_net(feats.astype(np.float32)).astype(np.float64)
+        v = self.state_values(feats.astype(np.float32)).astype(np.float64)
         gamma = step_discount(self.reward_cfg, dt, obs.robot[:, T.R_VPREF])[:, None]
         return r + gamma * v * ~(collision | reached)
+
+    def state_values(self, feats: np.ndarray) -> np.ndarray:
+        """V of value features (..., D); with ``mirror`` the mean of V(s) and V(M s) (see mirror_signs)."""
+        return mirrored_value(self.value_net, feats) if self.mirror else self.value_net(feats)
 
     def attention(self, obs: Observation) -> np.ndarray:
         """SARL's attention weights (B, N) over the current state's humans, in the observation's order."""

@@ -91,6 +91,33 @@ def joint_state(robot: np.ndarray, humans: np.ndarray, frame: str = "robot_centr
     return np.concatenate([out_r, out_h.reshape(*out_h.shape[:-2], -1)], axis=-1)
 
 
+def mirror_signs(dim: int) -> np.ndarray:
+    """Signs (dim,) that reflect value features across the robot-goal line (y -> -y).
+
+    The scene has that symmetry: reflecting every agent's position and velocity gives an
+    equally good state, so V(s) = V(M s). The robot's heading and lateral velocity and each
+    human's lateral position and velocity change sign; distances, radii and x parts do not.
+    """
+    if dim < len(SELF_FEATURES) or (dim - len(SELF_FEATURES)) % len(HUMAN_FEATURES):
+        raise ValueError(f"{dim} is not a value-feature width (6 + 7 per human)")
+    signs = np.ones(dim, dtype=np.float32)
+    signs[[SELF_FEATURES.index("theta"), SELF_FEATURES.index("vy")]] = -1.0
+    human = signs[len(SELF_FEATURES) :].reshape(-1, len(HUMAN_FEATURES))
+    human[:, [HUMAN_FEATURES.index("py"), HUMAN_FEATURES.index("vy")]] = -1.0
+    return signs
+
+
+def mirror_features(feats: np.ndarray) -> np.ndarray:
+    """Value features (..., D) of the scene reflected across the robot-goal line.
+
+    Equal to :func:`value_features` of the mirrored scene, the heading re-wrapped into [-pi, pi).
+    """
+    out = feats * mirror_signs(feats.shape[-1])
+    i = SELF_FEATURES.index("theta")
+    out[..., i] = _wrap(out[..., i])
+    return out
+
+
 def goal_angle(robot: np.ndarray) -> np.ndarray:
     """Direction of the goal seen from the robot: the rotation of the robot-centred frame."""
     return np.arctan2(robot[..., T.R_GY] - robot[..., T.R_PY], robot[..., T.R_GX] - robot[..., T.R_PX])

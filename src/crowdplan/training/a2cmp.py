@@ -72,7 +72,10 @@ class A2CMPTrainer(TrainingLoop):
         d = joint_state_dim(cfg.sim.n_humans)
         self.learner = build_network(self.ac.encoder, d, self.actions.n, self.ac.hidden_sizes)  # theta', theta'_v
         self.behaviour = copy.deepcopy(self.learner)  # theta, theta_v
-        self.optimizer = torch.optim.Adam(self.learner.parameters(), lr=self.ac.lr)
+        if self.ac.rl_optimizer == "sgd":
+            self.optimizer = torch.optim.SGD(self.learner.parameters(), lr=self.ac.lr, momentum=0.9)
+        else:
+            self.optimizer = torch.optim.Adam(self.learner.parameters(), lr=self.ac.lr)
         self.memory = ReplayMemory(
             self.ac.memory_capacity,
             {

@@ -166,7 +166,14 @@ def load_policy(name: str, model: str | Path | None = None, mode: str = "greedy"
             net = build_value_net(dc, meta["input_dim"], np.random.default_rng(0), meta.get("architecture"))
             net.load_state_dict({k: v.numpy() for k, v in unprefixed("model.", tensors).items()})
             policy = DVLPolicy(
-                net, actions, cfg.reward, cfg.sim, cfg.dvl.heading_feature, cfg.dvl.action_frame, cfg.dvl.slot_order
+                net,
+                actions,
+                cfg.reward,
+                cfg.sim,
+                cfg.dvl.heading_feature,
+                cfg.dvl.action_frame,
+                cfg.dvl.slot_order,
+                cfg.dvl.mirror_average,
             )
         else:
             from crowdplan.policies.a2cmp import A2CMPPolicy

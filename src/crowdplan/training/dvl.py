@@ -20,7 +20,7 @@ from crowdplan.config.loader import to_toml
 from crowdplan.envs.actions import ActionSet
 from crowdplan.policies.dvl import DVLPolicy
 from crowdplan.policies.exploration import EpsilonGreedy
-from crowdplan.policies.features import value_features, value_input_dim
+from crowdplan.policies.features import mirror_features, value_features, value_input_dim
 from crowdplan.policies.mlp import MLP
 from crowdplan.policies.orca import OrcaPolicy
 from crowdplan.rollout import Case, run_episodes
@@ -159,6 +159,7 @@ class DVLTrainer(TrainingLoop):
             dc.heading_feature,
             dc.action_frame,
             dc.slot_order,
+            dc.mirror_average,
         )
 
     def evaluated_net(self):
@@ -224,16 +225,25 @@ class DVLTrainer(TrainingLoop):
         for _ in range(n_batches):
             if k == 1:
                 b = self.memory.sample(self.rng, size)
-                v_next = self.target(b["next_state"])
+                v_next = self._target_values(b["next_state"], self.target)
             else:  # one minibatch per ensemble member, each against its own target member
                 b = {key: v.reshape(k, size, *v.shape[1:]) for key, v in self.memory.sample(self.rng, k * size).items()}
-                v_next = self.target.member_values(b["next_state"])
+                v_next = self._target_values(b["next_state"], self.target.member_values)
             y = td_targets(b["reward"], v_next, b["done"], b["discount"])
+            if self.dc.mirror_augment:  # a state and its mirror image share their target
+                flip = self.rng.random(b["state"].shape[:-1]) < 0.5
+                b["state"] = np.where(flip[..., None], mirror_features(b["state"]), b["state"])
             if self.dc.rl_optimizer == "adam":
                 total += self.model.adam_mse_step(b["state"], y, self.dc.rl_lr)
             else:
                 total += self.model.sgd_mse_step(b["state"], y, self.dc.rl_lr, self.dc.momentum)
         return total / max(n_batches, 1)
+
+    def _target_values(self, next_state: np.ndarray, value) -> np.ndarray:
+        """V'(s') of a minibatch, mirror-averaged when the lookahead is (dvl.mirror_average)."""
+        if not self.dc.mirror_average:
+            return value(next_state)
+        return 0.5 * (value(next_state) + value(mirror_features(next_state)))
 
     def rl_episodes(self):
         """Algorithm 1 lines 5-12 for ``parallel_episodes`` episodes at once (1 by default)."""
