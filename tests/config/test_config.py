@@ -147,3 +147,14 @@ def test_missing_and_invalid_files(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[sim\nn_humans = 3\n")
     assert "is not valid TOML" in one_line_error(path=bad)
+
+
+def test_the_shipped_table2_config_restores_the_papers_a2cmp_step_size_and_entropy():
+    from importlib import resources
+
+    from crowdplan.config import load_config
+
+    default, paper = load_config(), load_config(resources.files("crowdplan") / "configs" / "table2.toml")
+    assert (paper.a2cmp.lr, paper.a2cmp.entropy_coef) == (0.001, 0.01)  # Table 2
+    assert (default.a2cmp.lr, default.a2cmp.entropy_coef) != (0.001, 0.01)
+    assert paper.dvl == default.dvl and paper.sim == default.sim  # nothing else differs

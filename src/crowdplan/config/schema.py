@@ -205,7 +205,7 @@ class A2CMPConfig:
     dagger_epochs: int = 10  # epochs over the aggregated data after each round
     imitation: bool = True  # False gives the ablation "A2CMP without IL"
     rl_episodes: int = 10000  # M
-    lr: float = 0.001
+    lr: float = 0.0001  # Table 2: 0.001; with Adam that drifts the greedy policy (docs/paper-choices.md)
     rl_optimizer: str = "adam"  # adam | sgd (momentum 0.9), for reinforcement learning; the paper gives only the rate
     batch_size: int = 100  # L
     minibatches_per_episode: int = 1  # N
@@ -213,7 +213,7 @@ class A2CMPConfig:
     update_per: str = "minibatch"  # experience: one step per sampled experience (Alg. 3 lines 17-25) | minibatch
     memory_capacity: int = 100000
     sync_every_episodes: int = 50  # K: behaviour <- learner
-    entropy_coef: float = 0.01  # beta
+    entropy_coef: float = 0.0  # beta; Table 2: 0.01, which flattens pi over DVL's near-ties (docs/paper-choices.md)
     critic_coef: float = 0.5  # lambda
     encoder: str = "mlp"  # mlp: Table 1 | attention: SARL-style pooling over humans, any crowd size (issue 6)
     frame: str = "robot_centric"  # robot_centric | world: input normalisation (docs/paper-choices.md)
