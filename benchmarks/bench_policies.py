@@ -82,9 +82,14 @@ def main() -> None:
             "a2cmp.validation_cases=0",
         ]
         cfg_t = load_config(overrides=over)
-        members = cfg_t.dvl.ensemble
+        members, mirrored = cfg_t.dvl.ensemble, cfg_t.dvl.mirror_average
+        flip = "false" if mirrored else "true"
         dvl_variants = {
-            f"dvl (ensemble of {members})" if members > 1 else "dvl": [],
+            (f"dvl (ensemble of {members})" if members > 1 else "dvl") + (", mirrored" if mirrored else ""): [],
+            ("dvl (not mirrored)" if mirrored else "dvl (mirrored)"): [
+                f"dvl.mirror_average={flip}",
+                f"dvl.mirror_augment={flip}",
+            ],
             **({"dvl (one MLP)": ["dvl.ensemble=1"]} if members > 1 else {}),
             "sarl": ["dvl.ensemble=1", "dvl.value_net=attention"],
         }
@@ -102,9 +107,9 @@ def main() -> None:
     print(f"\ntraining cost per RL episode ({n_eps} early episodes; early episodes run longer than late ones)")
     for label, sec in per_episode.items():
         batches = "100 minibatches of 100"
-        print(f"{label:<22} {sec * 1e3:8.1f} ms/episode ({batches}) -> 10000 episodes ~ {sec * 1e4 / 60:.0f} min")
+        print(f"{label:<30} {sec * 1e3:8.1f} ms/episode ({batches}) -> 10000 episodes ~ {sec * 1e4 / 60:.0f} min")
     print(
-        f"{'a2cmp':<22} {a2_ep * 1e3:8.1f} ms/episode (1 minibatch of 100)     -> 10000 episodes ~ "
+        f"{'a2cmp':<30} {a2_ep * 1e3:8.1f} ms/episode (1 minibatch of 100)     -> 10000 episodes ~ "
         f"{a2_ep * 1e4 / 60:.0f} min"
     )
 

@@ -123,6 +123,8 @@ def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer, members
     policy = load_policy("dvl", run)
     assert policy.name == "dvl"
     assert getattr(policy.value_net, "members", 1) == members
+    # Mirror-averaged decisions are validated and shipped; training acts on V alone (the defaults).
+    assert policy.mirror and straight.greedy_policy().mirror and not straight.policy().mirror
     # What is shipped is what was validated: the weight average when one is kept.
     shipped = load_policy("dvl", run / "checkpoints" / "last.safetensors").value_net.parameters()
     for w1, w2 in zip(straight.evaluated_net().parameters(), shipped, strict=True):
@@ -291,3 +293,13 @@ def test_sarl_trains_resumes_bit_identically_and_acts_in_another_crowd_size(tmp_
     DVLTrainer(load_config(overrides=[*DVL_TINY, "dvl.rl_episodes=2"]), mlp_run, progress=False).train()
     with pytest.raises(CrowdplanError, match="use --policy dvl"):
         make_policy("sarl", cfg, mlp_run)
+
+
+def test_the_best_checkpoint_is_the_one_with_the_highest_validation_return():
+    from crowdplan.training.common import better
+
+    safe_slow = {"success_rate": 1.00, "mean_return": 0.320}
+    fast = {"success_rate": 0.99, "mean_return": 0.331}
+    assert better(fast, safe_slow) and not better(safe_slow, fast)
+    assert better({"success_rate": 1.0, "mean_return": 0.331}, fast)  # ties go to success
+    assert better(safe_slow, None)

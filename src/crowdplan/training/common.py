@@ -82,10 +82,15 @@ def validate(cfg: Config, policy: Policy, n_cases: int) -> dict:
 
 
 def better(new: dict, old: dict | None) -> bool:
-    """Validation ordering for keeping the best model: success rate, then mean return."""
+    """Validation ordering for keeping the best model: mean discounted return, then success rate.
+
+    The return is what both algorithms maximise and weighs success, collisions and time
+    together; on 100 validation cases success rates of 0.98-1.00 cannot be told apart, so
+    ranking by success first picked among good checkpoints by noise (docs/paper-choices.md).
+    """
     if old is None:
         return True
-    return (new["success_rate"], new["mean_return"]) > (old["success_rate"], old["mean_return"])
+    return (new["mean_return"], new["success_rate"]) > (old["mean_return"], old["success_rate"])
 
 
 def progress_bar(total: int, initial: int, desc: str, enabled: bool):

@@ -149,7 +149,8 @@ class DVLTrainer(TrainingLoop):
             self._load(self.run_dir / "checkpoints" / "last.safetensors")
 
     # -- policy views ------------------------------------------------------------------------
-    def policy(self, net=None) -> DVLPolicy:
+    def policy(self, net=None, mirror: bool | None = None) -> DVLPolicy:
+        """The lookahead on ``net`` (the live weights by default); ``mirror`` defaults to acting's setting."""
         dc = self.dc
         return DVLPolicy(
             net or self.model,
@@ -159,7 +160,7 @@ class DVLTrainer(TrainingLoop):
             dc.heading_feature,
             dc.action_frame,
             dc.slot_order,
-            dc.mirror_average,
+            dc.mirror_average if mirror is None else mirror,
         )
 
     def evaluated_net(self):
@@ -270,7 +271,8 @@ class DVLTrainer(TrainingLoop):
             self.target.copy_from(self.model)  # line 13
 
     def greedy_policy(self) -> DVLPolicy:
-        return self.policy(self.evaluated_net())
+        """What validation scores and checkpoints ship (the policy ``load_policy`` rebuilds)."""
+        return self.policy(self.evaluated_net(), mirror=self.dc.mirror_decide or self.dc.mirror_average)
 
     # -- checkpoints -------------------------------------------------------------------------
     def _save(self, which: str) -> None:

@@ -83,7 +83,7 @@ class TrainingLoop:
         return best
 
     def _validate(self, val_log: MetricsWriter) -> None:
-        """Greedy validation; the best model so far (by success, then return) is kept."""
+        """Greedy validation; the best model so far (by mean return, then success) is kept."""
         summary = validate(self.cfg, self.greedy_policy(), self.schedule.validation_cases)
         val_log.write({"episode": self.episode, **summary})
         val_log.flush()
