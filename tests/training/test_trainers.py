@@ -186,7 +186,7 @@ def test_a2cmp_regret_imitation_scores_the_actor_labels_with_the_dvl_teacher(tmp
 def test_a2cmp_dagger_relabels_the_actors_own_states_with_the_teachers_choice(tmp_path):
     from crowdplan.policies.base import Observation
     from crowdplan.rollout import Case, run_episodes
-    from crowdplan.training.imitation import relabel_arrays
+    from crowdplan.training.imitation import demonstration_arrays
 
     over = ["a2cmp.il_regret_coef=50", "a2cmp.rl_episodes=0", "a2cmp.dagger_rounds=2", "a2cmp.dagger_episodes=3"]
     cfg = load_config(overrides=[*A2_TINY, *over, "a2cmp.dagger_epochs=1"])
@@ -198,7 +198,9 @@ def test_a2cmp_dagger_relabels_the_actors_own_states_with_the_teachers_choice(tm
     # The actor's states carry the teacher's argmax there (goal frame: teacher index = actor label).
     view = trainer.teacher_view()
     rec = run_episodes(cfg, trainer.policy("greedy"), [Case("train", 0, 99)], np.random.default_rng(0))[0]
-    data = relabel_arrays([rec], trainer._encode, cfg, view, trainer.policy().labels, view.action_values)
+    data = demonstration_arrays(
+        [rec], trainer._encode, cfg, trainer.policy().labels, view.action_values, relabel_by=view
+    )
     q = view.action_values(Observation(rec.robot[:-1], rec.humans[:-1], rec.time_step_s))
     assert np.array_equal(data["action"], q.argmax(axis=1))
     assert np.allclose(data["regret"].min(axis=1), 0.0) and len(data["value"]) == rec.steps

@@ -40,7 +40,6 @@ from crowdplan.training.imitation import (
     collect_demonstrations,
     demonstration_arrays,
     imitate_actor_critic,
-    relabel_arrays,
 )
 from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import a2cmp_losses, lambda_returns
@@ -180,7 +179,7 @@ class A2CMPTrainer(TrainingLoop):
             "actor_collision": sum(r.outcome.name == "COLLISION" for r in recs) / n,
         }
         if kept:
-            new = relabel_arrays(kept, self._encode, self.cfg, teacher, self.policy().labels, q)
+            new = demonstration_arrays(kept, self._encode, self.cfg, self.policy().labels, q, relabel_by=teacher)
             data = {key: np.concatenate([data[key], new[key]]) for key in data}
         return data, {**row, "samples": len(data["state"])}
 

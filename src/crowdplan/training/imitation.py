@@ -34,6 +34,7 @@ def demonstration_arrays(
     cfg: Config,
     label: Callable | None = None,
     action_values: Callable | None = None,
+    relabel_by: Policy | None = None,
 ) -> dict[str, np.ndarray]:
     """States, action labels and discounted-return value targets of the demonstrations.
 
@@ -41,45 +42,17 @@ def demonstration_arrays(
     student's action labels; without it the teacher's own action indices are used.
     ``action_values(observation)`` (a value-based teacher's Q over the student's labels)
     adds each state's ``regret``: max_a Q - Q(a), shape (T, K).
-    """
-    states, actions, values, regrets = [], [], [], []
-    for r in recs:
-        gamma = float(step_discount(cfg.reward, r.time_step_s, r.robot[0, R_VPREF]))
-        states.append(encode(r.robot[:-1], r.humans[:-1]))
-        actions.append(label(r.velocities, r.robot[:-1]) if label is not None else r.action_index)
-        values.append(discounted_returns(r.rewards, gamma))
-        if action_values is not None:
-            q = action_values(Observation(r.robot[:-1], r.humans[:-1], r.time_step_s))
-            regrets.append(q.max(axis=1, keepdims=True) - q)
-    out = {
-        "state": np.concatenate(states).astype(np.float32),
-        "action": np.concatenate(actions).astype(np.int64),
-        "value": np.concatenate(values).astype(np.float32),
-    }
-    if action_values is not None:
-        out["regret"] = np.concatenate(regrets).astype(np.float32)
-    return out
-
-
-def relabel_arrays(
-    recs: list[EpisodeRecord],
-    encode: Callable,
-    cfg: Config,
-    teacher: Policy,
-    label: Callable,
-    action_values: Callable | None = None,
-) -> dict[str, np.ndarray]:
-    """DAgger's data: the student's own states, labelled with what the teacher would do there.
-
-    Value targets are the discounted returns the student earned, so the critic learns the
-    student's values on its own state distribution. Same fields as :func:`demonstration_arrays`.
+    ``relabel_by`` (DAgger): the records are the student's own episodes, and each state is
+    labelled with what this teacher would do there; value targets stay the returns the
+    student earned, so the critic learns the student's values on its own states.
     """
     states, actions, values, regrets = [], [], [], []
     for r in recs:
         obs = Observation(r.robot[:-1], r.humans[:-1], r.time_step_s)
         gamma = float(step_discount(cfg.reward, r.time_step_s, r.robot[0, R_VPREF]))
         states.append(encode(r.robot[:-1], r.humans[:-1]))
-        actions.append(label(teacher.act(obs).velocities, r.robot[:-1]))
+        vel = r.velocities if relabel_by is None else relabel_by.act(obs).velocities
+        actions.append(label(vel, r.robot[:-1]) if label is not None else r.action_index)
         values.append(discounted_returns(r.rewards, gamma))
         if action_values is not None:
             q = action_values(obs)
