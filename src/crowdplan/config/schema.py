@@ -190,6 +190,11 @@ class DVLConfig:
         _check(self.ensemble >= 1, "dvl.ensemble", "must be at least 1")
         _choice(self.exploratory_target, "dvl.exploratory_target", ("observed", "greedy", "truncated", "drop"))
 
+    @property
+    def mirrored_decisions(self) -> bool:
+        """Whether the validated, kept and evaluated policy mirror-averages V (training may too)."""
+        return self.mirror_decide or self.mirror_average
+
 
 @dataclass(frozen=True)
 class A2CMPConfig:

@@ -181,7 +181,7 @@ class DVLPolicy:
         return r + gamma * v * ~(collision | reached)
 
     def state_values(self, feats: np.ndarray) -> np.ndarray:
-        """V of value features (..., D); with ``mirror`` the mean of V(s) and V(M s) (see mirror_signs)."""
+        """V of value features (..., D); with ``mirror`` the mean of V(s) and V(M s) (see mirror_features)."""
         return mirrored_value(self.value_net, feats) if self.mirror else self.value_net(feats)
 
     def attention(self, obs: Observation) -> np.ndarray:

@@ -36,11 +36,7 @@ from crowdplan.training.common import (
     stream_seed,
     transitions,
 )
-from crowdplan.training.imitation import (
-    collect_demonstrations,
-    demonstration_arrays,
-    imitate_actor_critic,
-)
+from crowdplan.training.imitation import collect_demonstrations, demonstration_arrays, imitate_actor_critic
 from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import a2cmp_losses, lambda_returns
 from crowdplan.training.memory import ReplayMemory

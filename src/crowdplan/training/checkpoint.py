@@ -173,7 +173,7 @@ def load_policy(name: str, model: str | Path | None = None, mode: str = "greedy"
                 cfg.dvl.heading_feature,
                 cfg.dvl.action_frame,
                 cfg.dvl.slot_order,
-                cfg.dvl.mirror_decide or cfg.dvl.mirror_average,
+                cfg.dvl.mirrored_decisions,
             )
         else:
             from crowdplan.policies.a2cmp import A2CMPPolicy

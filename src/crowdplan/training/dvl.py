@@ -272,7 +272,7 @@ class DVLTrainer(TrainingLoop):
 
     def greedy_policy(self) -> DVLPolicy:
         """What validation scores and checkpoints ship (the policy ``load_policy`` rebuilds)."""
-        return self.policy(self.evaluated_net(), mirror=self.dc.mirror_decide or self.dc.mirror_average)
+        return self.policy(self.evaluated_net(), mirror=self.dc.mirrored_decisions)
 
     # -- checkpoints -------------------------------------------------------------------------
     def _save(self, which: str) -> None:
