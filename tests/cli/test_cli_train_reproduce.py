@@ -6,6 +6,7 @@ from importlib import resources
 import pytest
 
 from crowdplan.cli.main import main
+from crowdplan.config import load_config
 
 QUICK = str(resources.files("crowdplan") / "configs" / "quick.toml")
 
@@ -51,9 +52,27 @@ def test_quick_reproduce_writes_every_artefact_and_resumes(tmp_path, capsys):
     summary = json.loads((out / "eval" / "summary.json").read_text())
     assert set(summary) == {"orca", "straight", "dvl", "a2cmp", "a2cmp_noil", "a2cmp_sampled"}
     assert summary["orca"]["episodes"] == 3
+    assert "a2cmp_noil_alongside_dvl" in state["seconds"]  # the ablation trained beside DVL
+    assert (out / "a2cmp_noil.log").is_file()
     for f in ("report.html", "report.md", "figures/figure4_training_curves.png", "eval/table3.md"):
         assert (out / f).is_file(), f
     # finished stages are skipped on resume
     assert main(["reproduce", "--out", str(out), "--resume", "--quiet"]) == 0
     assert main(["reproduce", "--quick", "--out", str(out), "--quiet"]) == 2
     assert "--resume" in _err_line(capsys)
+
+
+@pytest.mark.slow
+def test_serial_reproduce_trains_the_ablation_in_process(tmp_path):
+    from crowdplan.training import reproduce
+
+    out = tmp_path / "serial"
+    cfg = load_config(QUICK)
+    pipe = reproduce.Pipeline(cfg, out, episodes=2, progress=False, parallel=False)
+    for stage in ("figures", "report"):  # only the training stages matter here
+        setattr(pipe, f"_stage_{stage}", lambda: None)
+    pipe._stage_evaluate = lambda: None
+    pipe.run()
+    state = json.loads((out / "pipeline.json").read_text())
+    assert state["stages"]["a2cmp_noil"] == "done" and "a2cmp_noil_alongside_dvl" not in state["seconds"]
+    assert reproduce.run_status(out / "a2cmp_noil") == "done"

@@ -144,6 +144,26 @@ def test_dvl_weight_average_is_an_exponential_average_of_the_live_weights(tmp_pa
         np.testing.assert_allclose(a1, a0 + 0.25 * (w - a0), rtol=1e-6)
 
 
+@pytest.mark.parametrize("members,mirror", [(1, "false"), (3, "true")])
+def test_dvl_cached_target_values_are_the_target_networks_values_of_every_stored_next_state(
+    tmp_path, members, mirror
+):
+    over = ["dvl.target_update_episodes=5", "dvl.memory_capacity=300", f"dvl.ensemble={members}"]
+    cfg = load_config(overrides=[*DVL_TINY, *over, f"dvl.mirror_average={mirror}"])
+    trainer = DVLTrainer(cfg, tmp_path / "c", progress=False)
+    trainer.train()  # syncs at 5 and 10, the ring buffer wraps
+    assert len(trainer.memory) == 300 and trainer.next_values is not None
+    s_next = trainer.memory.data["next_state"]
+    value = trainer.target.member_values if members > 1 else trainer.target
+    expected = trainer._target_values(s_next, value).reshape(members, -1)
+    np.testing.assert_allclose(trainer.next_values, expected, rtol=1e-5, atol=1e-6)
+    # A resumed run reads the cache back instead of recomputing it.
+    resumed = DVLTrainer(cfg, tmp_path / "c", resume=True, progress=False)
+    np.testing.assert_array_equal(
+        resumed.next_values[:, : len(resumed.memory)], trainer.next_values[:, trainer.memory.state_order()]
+    )
+
+
 @pytest.mark.parametrize("update_per,optimizer", [("minibatch", "adam"), ("experience", "adam"), ("minibatch", "sgd")])
 def test_a2cmp_with_teacher_and_resume_is_bit_identical(tmp_path, update_per, optimizer):
     cfg = load_config(overrides=[*A2_TINY, f"a2cmp.update_per={update_per}", f"a2cmp.rl_optimizer={optimizer}"])

@@ -18,6 +18,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=int, default=500, help="test cases per policy (default 500)")
     p.add_argument("--quick", action="store_true", help="tiny budgets that only check the pipeline runs")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument(
+        "--serial", action="store_true", help="train the ablation after DVL instead of beside it on a second core"
+    )
     add_config_args(p)
     p.set_defaults(func=run)
 
@@ -44,6 +47,7 @@ def run(args: argparse.Namespace) -> int:
             overwrite=args.overwrite and not resume,
             episodes=args.episodes,
             progress=not args.quiet,
+            parallel=not args.serial,
         )
         print(f"report: {pipe.run()}")
     if args.seeds:

@@ -35,25 +35,27 @@ class EnsembleMLP(MLP):
         self._momentum = None
         self._adam = None
 
-    def _stack_forward(self, h: np.ndarray, keep: bool) -> tuple[np.ndarray, list[np.ndarray]]:
-        """Rows (M, d) go through every member; per-member rows (K, M, d) through their own. Out (K, M)."""
-        acts = [h]
+    # Members run one after another as plain 2-D matrix products: numpy's stacked (K, M, d)
+    # matmul with a transposed operand was about 1.3-1.7x slower here at these sizes.
+    def _member_forward(self, m: int, h: np.ndarray, acts: list[np.ndarray] | None = None) -> np.ndarray:
+        """Member m on rows (M, d): its values (M,), each layer's input appended to ``acts`` if given."""
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            h = h @ w + b[:, None, :]
-            if i < last:
-                h = np.maximum(h, 0.0)
-            if keep:
+            if acts is not None:
                 acts.append(h)
-        return h[..., 0], acts
+            h = h @ w[m] + b[m]
+            if i < last:
+                np.maximum(h, 0.0, out=h)
+        return h[:, 0]
 
     def member_values(self, x: np.ndarray) -> np.ndarray:
         """Each member's value: (K, ...) for inputs (..., d), or (K, B) for per-member inputs (K, B, d)."""
         x = np.asarray(x, dtype=np.float32)
         if x.ndim == 3 and x.shape[0] == self.members:
-            return self._stack_forward(x, keep=False)[0]
+            return np.stack([self._member_forward(m, x[m]) for m in range(self.members)])
         shape = x.shape[:-1]
-        out, _ = self._stack_forward(x.reshape(-1, self.input_dim), keep=False)
+        rows = x.reshape(-1, self.input_dim)
+        out = np.stack([self._member_forward(m, rows) for m in range(self.members)])
         return out.reshape(self.members, *shape)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
@@ -66,16 +68,19 @@ class EnsembleMLP(MLP):
         if x.ndim == 2:
             x = np.broadcast_to(x, (k, *x.shape))
         target = np.broadcast_to(np.asarray(target, dtype=np.float32), x.shape[:2])
-        out, acts = self._stack_forward(x, keep=True)
-        err = out - target  # (K, B)
-        grad = (2.0 / err.shape[1]) * err[..., None]
-        grads: list[tuple[np.ndarray, np.ndarray]] = []
-        last = len(self.weights) - 1
-        for i in range(last, -1, -1):
-            if i < last:
-                grad = grad * (acts[i + 1] > 0.0)
-            grads.append((np.swapaxes(acts[i], 1, 2) @ grad, grad.sum(axis=1)))
-            grad = grad @ np.swapaxes(self.weights[i], 1, 2)
-        grads.reverse()
+        grads = [np.empty_like(p) for p in self.parameters()]  # stacked, in parameters() order
+        sq = 0.0
+        for m in range(k):
+            acts: list[np.ndarray] = []
+            err = self._member_forward(m, x[m], acts) - target[m]
+            sq += float(err @ err)
+            grad = (2.0 / err.shape[0]) * err[:, None]
+            for i in range(len(self.weights) - 1, -1, -1):
+                if i < len(self.weights) - 1:
+                    grad *= acts[i + 1] > 0.0  # acts[i + 1] is layer i's ReLU output
+                np.matmul(acts[i].T, grad, out=grads[2 * i][m])
+                grads[2 * i + 1][m] = grad.sum(axis=0)
+                if i:
+                    grad = grad @ self.weights[i][m].T
         # The sum of the members' losses, so each member steps exactly as it would alone.
-        return float(np.mean(err * err)), [g for pair in grads for g in pair]
+        return sq / err.shape[0] / k, grads

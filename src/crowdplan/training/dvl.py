@@ -126,6 +126,7 @@ class DVLTrainer(TrainingLoop):
         self.model = build_value_net(self.dc, d, np.random.default_rng(np.random.SeedSequence([cfg.seed, 12])))
         self.target = build_value_net(self.dc, d, np.random.default_rng(0))
         self.target.copy_from(self.model)
+        self.next_values: np.ndarray | None = None  # V_target(s') per memory slot; see _next_values_at
         # Polyak average of the weights (dvl.weight_average_episodes): what is validated and kept.
         self.average = None
         if self.dc.weight_average_episodes > 0:
@@ -207,6 +208,7 @@ class DVLTrainer(TrainingLoop):
         for r in recs:
             self.memory.push(**transitions(r, self._encode, cfg))
         self.target.copy_from(self.model)
+        self.next_values = None
         if self.average is not None:
             self.average.copy_from(self.model)
         self.il_summary = {
@@ -223,13 +225,16 @@ class DVLTrainer(TrainingLoop):
             return float("nan")
         total = 0.0
         k, size = getattr(self.model, "members", 1), self.dc.batch_size
+        fields = ("state", "reward", "done", "discount")
         for _ in range(n_batches):
+            # One minibatch per ensemble member, each against its own target member.
+            slots = self.memory.sample_slots(self.rng, k * size)
+            b = self.memory.take(slots, fields)
+            v_next = self._next_values_at(slots.reshape(k, size))
             if k == 1:
-                b = self.memory.sample(self.rng, size)
-                v_next = self._target_values(b["next_state"], self.target)
-            else:  # one minibatch per ensemble member, each against its own target member
-                b = {key: v.reshape(k, size, *v.shape[1:]) for key, v in self.memory.sample(self.rng, k * size).items()}
-                v_next = self._target_values(b["next_state"], self.target.member_values)
+                v_next = v_next[0]
+            else:
+                b = {key: v.reshape(k, size, *v.shape[1:]) for key, v in b.items()}
             y = td_targets(b["reward"], v_next, b["done"], b["discount"])
             if self.dc.mirror_augment:  # a state and its mirror image share their target
                 flip = self.rng.random(b["state"].shape[:-1]) < 0.5
@@ -240,11 +245,39 @@ class DVLTrainer(TrainingLoop):
                 total += self.model.sgd_mse_step(b["state"], y, self.dc.rl_lr, self.dc.momentum)
         return total / max(n_batches, 1)
 
+    def _next_values_at(self, slots: np.ndarray) -> np.ndarray:
+        """V_target(s') of the memory rows ``slots`` (K, B) for member k's row k: (K, B).
+
+        Why a cache: the target network changes only at a sync (every K episodes), so
+        each stored s' needs V_target(s') once per sync, not once per time it is sampled
+        (about 30 times at 100 minibatches of 100 per episode). Values are computed for
+        the whole memory at the first minibatch after a sync and for new rows as they are
+        pushed (:meth:`_push`); the maths is Algorithm 1's, about 13% less arithmetic.
+        """
+        if self.next_values is None:
+            k = getattr(self.model, "members", 1)
+            self.next_values = np.zeros((k, self.memory.capacity), dtype=np.float32)
+            self._fill_next_values(np.arange(len(self.memory)))
+        return self.next_values[np.arange(slots.shape[0])[:, None], slots]
+
+    def _fill_next_values(self, slots: np.ndarray, chunk: int = 4096) -> None:
+        value = self.target.member_values if getattr(self.target, "members", 1) > 1 else self.target
+        for i in range(0, len(slots), chunk):
+            part = slots[i : i + chunk]
+            v = self._target_values(self.memory.take(part, ("next_state",))["next_state"], value)
+            self.next_values[:, part] = v.reshape(-1, len(part))
+
     def _target_values(self, next_state: np.ndarray, value) -> np.ndarray:
         """V'(s') of a minibatch, mirror-averaged when the lookahead is (dvl.mirror_average)."""
         if not self.dc.mirror_average:
             return value(next_state)
         return 0.5 * (value(next_state) + value(mirror_features(next_state)))
+
+    def _push(self, **rows: np.ndarray) -> None:
+        """E <- E + rows, keeping the V_target(s') cache current."""
+        slots = self.memory.push(**rows)
+        if self.next_values is not None:
+            self._fill_next_values(slots)
 
     def rl_episodes(self):
         """Algorithm 1 lines 5-12 for ``parallel_episodes`` episodes at once (1 by default)."""
@@ -260,7 +293,7 @@ class DVLTrainer(TrainingLoop):
                 if "explored" in rec.extras:
                     tr = exploratory_targets(tr, rec.extras, dc)
                 if len(tr["reward"]):
-                    self.memory.push(**tr)
+                    self._push(**tr)
             loss = self.optimise(dc.batches_per_episode)
             self.update_average()
             self.episode += 1
@@ -269,6 +302,7 @@ class DVLTrainer(TrainingLoop):
     def sync(self) -> None:
         if self.episode % self.dc.target_update_episodes == 0:
             self.target.copy_from(self.model)  # line 13
+            self.next_values = None
 
     def greedy_policy(self) -> DVLPolicy:
         """What validation scores and checkpoints ship (the policy ``load_policy`` rebuilds)."""
@@ -299,6 +333,9 @@ class DVLTrainer(TrainingLoop):
             tensors.update(t(self.target.state_dict(), "target."))
             tensors.update(t(self.model.optimizer_state(), "optim."))
             tensors.update(t(self.memory.state_arrays(), "memory."))
+            if self.next_values is not None:  # in memory order, so a resumed run reuses the same values
+                order = self.memory.state_order()
+                tensors["next_values"] = torch.from_numpy(np.ascontiguousarray(self.next_values[:, order]))
             meta.update(
                 {
                     "rng": ckpt.rng_to_json(self.rng),
@@ -327,6 +364,11 @@ class DVLTrainer(TrainingLoop):
             self.average.load_state_dict(a("model."))
         self.target.load_state_dict(a("target."))
         self.memory.load_arrays(a("memory."))
+        self.next_values = None
+        v = tensors["next_values"].numpy() if "next_values" in tensors else None
+        if v is not None and v.shape[1] == len(self.memory):  # slots 0..size-1 after load_arrays, oldest first
+            self.next_values = np.zeros((v.shape[0], self.memory.capacity), dtype=np.float32)
+            self.next_values[:, : v.shape[1]] = v
         self.rng = ckpt.rng_from_json(meta["rng"])
         self.episode, self.stage, self.best = meta["episode"], meta["stage"], meta["best_validation"]
         self.elapsed_s = meta.get("elapsed_s", 0.0)

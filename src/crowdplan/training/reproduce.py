@@ -8,6 +8,9 @@ are skipped and a half-trained network resumes from its last checkpoint.
 from __future__ import annotations
 
 import json
+import multiprocessing
+import os
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -43,11 +46,15 @@ class Pipeline:
         overwrite: bool = False,
         episodes: int = 500,
         progress: bool = True,
+        parallel: bool = True,
     ) -> None:
         self.cfg = cfg
         self.out = Path(out)
         self.episodes = episodes
         self.progress = progress
+        # The ablation needs no teacher, so it can train beside DVL on a second core.
+        self.parallel = parallel and (os.cpu_count() or 1) >= 2
+        self._side = None
         state_file = self.out / "pipeline.json"
         if self.out.exists() and any(self.out.iterdir()):
             if resume:
@@ -87,16 +94,24 @@ class Pipeline:
     def run(self) -> Path:
         """Run every unfinished stage; returns the report path."""
         t_all = time.perf_counter()
-        for stage in STAGES:
-            if self.state["stages"].get(stage) == "done":
-                self._say(f"{stage}: done already")
-                continue
-            self._say(f"{stage}: running")
-            t0 = time.perf_counter()
-            getattr(self, f"_stage_{stage}")()
-            self.state["stages"][stage] = "done"
-            self.state["seconds"][stage] = self.state["seconds"].get(stage, 0.0) + time.perf_counter() - t0
-            self._write_state()
+        done = self.state["stages"]
+        if self.parallel and done.get("dvl") != "done" and done.get("a2cmp_noil") != "done":
+            self._start_ablation()
+        try:
+            for stage in STAGES:
+                if done.get(stage) == "done":
+                    self._say(f"{stage}: done already")
+                    continue
+                self._say(f"{stage}: running")
+                t0 = time.perf_counter()
+                getattr(self, f"_stage_{stage}")()
+                done[stage] = "done"
+                self.state["seconds"][stage] = self.state["seconds"].get(stage, 0.0) + time.perf_counter() - t0
+                self._write_state()
+        finally:
+            if self._side is not None and self._side.is_alive():
+                self._side.terminate()  # its last checkpoint stays; --resume continues it
+                self._side.join()
         self.state["seconds"]["total_this_call"] = time.perf_counter() - t_all
         self._write_state()
         return self.out / "report.html"
@@ -124,9 +139,31 @@ class Pipeline:
     def _stage_a2cmp(self) -> None:
         self._train("a2cmp", self.out / "a2cmp", self.cfg, teacher=self.out / "dvl")
 
+    def _ablation_cfg(self) -> Config:
+        return replace(self.cfg, a2cmp=replace(self.cfg.a2cmp, imitation=False))
+
+    def _start_ablation(self) -> None:
+        """Train A2CMP without IL in a second process while DVL trains in this one."""
+        log = self.out / "a2cmp_noil.log"
+        self._say(f"a2cmp_noil: training alongside dvl (log: {log})")
+        ctx = multiprocessing.get_context("spawn")  # a fresh interpreter: no inherited BLAS or torch threads
+        self._side = ctx.Process(
+            target=_train_logged, args=(self._ablation_cfg(), self.out / "a2cmp_noil", log), daemon=True
+        )
+        self._side.start()
+
     def _stage_a2cmp_noil(self) -> None:
-        cfg = replace(self.cfg, a2cmp=replace(self.cfg.a2cmp, imitation=False))
-        self._train("a2cmp", self.out / "a2cmp_noil", cfg)
+        if self._side is None:
+            self._train("a2cmp", self.out / "a2cmp_noil", self._ablation_cfg())
+            return
+        self._side.join()
+        if self._side.exitcode != 0 or run_status(self.out / "a2cmp_noil") != "done":
+            raise CrowdplanError(
+                f"the ablation run (A2CMP without IL) failed with exit code {self._side.exitcode}; "
+                f"see {self.out / 'a2cmp_noil.log'}, then rerun with --resume"
+            )
+        _, meta = load_checkpoint(self.out / "a2cmp_noil" / "checkpoints" / "last.safetensors")
+        self.state["seconds"]["a2cmp_noil_alongside_dvl"] = meta.get("elapsed_s")
 
     # -- evaluation and figures ------------------------------------------------------------------
     def _policy(self, name: str):
@@ -184,6 +221,17 @@ class Pipeline:
         from crowdplan.visualization.report import write_report
 
         write_report(self.out, self.out / "report.html", progress=self.progress)
+
+
+def _train_logged(cfg: Config, run_dir: Path, log: Path) -> None:
+    """A training stage in a child process, its output in ``log``; resumes a partial run."""
+    from crowdplan.cli.train import train
+
+    with open(log, "a", buffering=1) as fh:
+        sys.stdout = sys.stderr = fh
+        status = run_status(run_dir)
+        if status != "done":
+            train("a2cmp", cfg, run_dir, resume=status == "partial", overwrite=False, teacher=None, progress=False)
 
 
 def _jsonable(obj):
