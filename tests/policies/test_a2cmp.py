@@ -78,6 +78,14 @@ def test_frozen_numpy_path_matches_torch():
     p_np, v_np = A2CMPPolicy(net, ActionSet()).freeze().distribution(obs)
     np.testing.assert_allclose(p_np, p_torch, atol=1e-5)
     np.testing.assert_allclose(v_np, v_torch, atol=1e-5)
+    # One robot at a time (the deployed case, encoded without numpy) decides as the batch does.
+    frozen = A2CMPPolicy(net, ActionSet()).freeze()
+    batch = frozen.act(obs, rng)
+    for i in range(len(robot)):
+        one = frozen.act(Observation(robot[i : i + 1], humans[i : i + 1], 0.25), rng)
+        assert one.action_index[0] == batch.action_index[i]
+        np.testing.assert_allclose(one.velocities[0], batch.velocities[i], atol=1e-12)
+        np.testing.assert_allclose(one.extras["action_probs"][0], batch.extras["action_probs"][i], atol=1e-6)
 
 
 def test_unicycle_labels_are_relative_to_the_heading():

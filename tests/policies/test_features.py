@@ -1,7 +1,7 @@
 import numpy as np
 
 from crowdplan import types as T
-from crowdplan.policies.features import joint_state, value_features
+from crowdplan.policies.features import joint_state, joint_state_row, value_features
 
 
 def _robot(px, py, gx, gy, vx=0.0, vy=0.0):
@@ -49,3 +49,15 @@ def test_heading_feature_can_be_zeroed_for_holonomic_robots():
     with_heading, without = value_features(robot, humans), value_features(robot, humans, heading=False)
     assert with_heading[2] == 1.0 and without[2] == 0.0
     np.testing.assert_array_equal(np.delete(with_heading, 2), np.delete(without, 2))
+
+
+def test_the_single_robot_encoding_is_the_batched_one():
+    rng = np.random.default_rng(3)
+    for n in (0, 1, 5, 12):
+        for _ in range(20):
+            robot = _robot(*rng.uniform(-5, 5, size=4), *rng.normal(size=2))
+            robot[T.R_THETA] = rng.uniform(-10, 10)
+            humans = np.column_stack([rng.uniform(-5, 5, size=(n, 4)), rng.uniform(0.2, 0.4, size=n)])
+            if n > 1:
+                humans[1, :2] = humans[0, :2]  # a distance tie keeps the input order, as argsort(stable) does
+            np.testing.assert_allclose(joint_state_row(robot, humans), joint_state(robot, humans), atol=1e-12)

@@ -15,7 +15,7 @@ import torch
 from crowdplan import types as T
 from crowdplan.envs.actions import ActionSet
 from crowdplan.policies.base import Observation, PolicyOutput, check_crowd_size, nearest_humans
-from crowdplan.policies.features import goal_angle, joint_state, nearest_first
+from crowdplan.policies.features import goal_angle, joint_state, joint_state_row, nearest_first
 from crowdplan.policies.networks import ActorCritic
 from crowdplan.sim.geometry import rotate_vectors
 
@@ -87,7 +87,10 @@ class A2CMPPolicy:
         if self.n_humans is not None:
             check_crowd_size(obs, self.n_humans, "A2CMP", nearest=self.crowd == "nearest")
             obs = nearest_humans(obs, self.n_humans)
-        x = joint_state(obs.robot, obs.humans, self.frame).astype(np.float32)
+        if obs.robot.shape[0] == 1 and self.frame == "robot_centric":
+            x = np.array([joint_state_row(obs.robot[0], obs.humans[0])], dtype=np.float32)
+        else:
+            x = joint_state(obs.robot, obs.humans, self.frame).astype(np.float32)
         if self._frozen_fn is not None:
             logits, value, self._last_attention = self._frozen_fn(x)
             return _softmax(logits), value.astype(np.float64)
@@ -115,8 +118,8 @@ class A2CMPPolicy:
     def act(self, obs: Observation, rng: np.random.Generator) -> PolicyOutput:
         probs, value = self.distribution(obs)
         idx = sample_categorical(probs, rng) if self.mode == "sample" else np.argmax(probs, axis=1)
-        vel = self.index_velocity(idx, obs.robot)
         frame = self.frame_angle(obs.robot)
+        vel = self.to_world(self.actions.to_velocity(idx, obs.robot[:, T.R_VPREF]), robot=None, angle=frame)
         extras = {"action_probs": probs, "value": value, "action_frame_rad": frame}
         att = self.attention(obs) if self._frozen is None else None
         if att is not None:
@@ -132,11 +135,11 @@ class A2CMPPolicy:
         other = goal_angle(robot) if self.frame == "robot_centric" else 0.0
         return self.actions.frame_angle(robot[..., T.R_THETA], other)
 
-    def to_world(self, vel: np.ndarray, robot: np.ndarray) -> np.ndarray:
-        """Velocities of the policy's action frame (..., 2) in the world frame."""
+    def to_world(self, vel: np.ndarray, robot: np.ndarray | None, angle: np.ndarray | None = None) -> np.ndarray:
+        """Velocities of the policy's action frame (..., 2) in the world frame (``angle``: the frame, if known)."""
         if self.frame == "world" and not self.actions.relative:
             return vel
-        return rotate_vectors(vel, self.frame_angle(robot))
+        return rotate_vectors(vel, self.frame_angle(robot) if angle is None else angle)
 
     def labels(self, vel_world: np.ndarray, robot: np.ndarray) -> np.ndarray:
         """The policy's action labels nearest to world-frame velocities (imitation targets)."""

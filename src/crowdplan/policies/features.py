@@ -7,6 +7,8 @@ meaning for a fixed-size network.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from crowdplan import types as T
@@ -89,6 +91,28 @@ def joint_state(robot: np.ndarray, humans: np.ndarray, frame: str = "robot_centr
     out_h[..., T.H_VX], out_h[..., T.H_VY] = _rotate(h[..., T.H_VX], h[..., T.H_VY], c[..., None], s[..., None])
     out_h[..., T.H_RADIUS] = h[..., T.H_RADIUS]
     return np.concatenate([out_r, out_h.reshape(*out_h.shape[:-2], -1)], axis=-1)
+
+
+def joint_state_row(robot: np.ndarray, humans: np.ndarray) -> list[float]:
+    """:func:`joint_state` (robot-centred) of one robot (9,) and its humans (N, 5), as Python floats.
+
+    Why a second spelling: at batch size 1 (a deployed robot, the decision-time
+    benchmark) numpy's per-call overhead is most of the encoding's cost, and the same
+    arithmetic on Python floats is several times faster. Tests hold it to
+    :func:`joint_state`.
+    """
+    px, py, vx, vy, radius, gx, gy, v_pref, theta = robot.tolist()
+    dx, dy = gx - px, gy - py
+    rot = math.atan2(dy, dx)
+    c, s = math.cos(rot), math.sin(rot)
+    heading = (theta - rot + math.pi) % (2.0 * math.pi) - math.pi
+    out = [0.0, 0.0, vx * c + vy * s, vy * c - vx * s, radius, math.hypot(dx, dy), 0.0, v_pref, heading]
+    rows = humans.tolist()
+    for _, i in sorted((math.hypot(h[0] - px, h[1] - py), i) for i, h in enumerate(rows)):  # nearest first, stable
+        hx, hy, hvx, hvy, hr = rows[i]
+        rx, ry = hx - px, hy - py
+        out += (rx * c + ry * s, ry * c - rx * s, hvx * c + hvy * s, hvy * c - hvx * s, hr)
+    return out
 
 
 def mirror_signs(dim: int) -> np.ndarray:
