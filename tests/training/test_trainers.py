@@ -123,8 +123,12 @@ def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer, members
     policy = load_policy("dvl", run)
     assert policy.name == "dvl"
     assert getattr(policy.value_net, "members", 1) == members
-    # Mirror-averaged decisions are validated and shipped; training acts on V alone (the defaults).
-    assert policy.mirror and straight.greedy_policy().mirror and not straight.policy().mirror
+    # Mirror-averaged decisions are validated, shipped and (the defaults) taken in training too.
+    assert policy.mirror and straight.greedy_policy().mirror and straight.policy().mirror
+    acting_alone = DVLTrainer(
+        load_config(overrides=[*DVL_TINY, "dvl.mirror_average=false"]), tmp_path / "v", progress=False
+    )
+    assert acting_alone.greedy_policy().mirror and not acting_alone.policy().mirror
     # What is shipped is what was validated: the weight average when one is kept.
     shipped = load_policy("dvl", run / "checkpoints" / "last.safetensors").value_net.parameters()
     for w1, w2 in zip(straight.evaluated_net().parameters(), shipped, strict=True):
