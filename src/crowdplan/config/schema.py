@@ -156,7 +156,7 @@ class DVLConfig:
     checkpoint_every: int = 500
     parallel_episodes: int = 1  # episodes collected at once between updates
     mirror_decide: bool = True  # the validated, kept and evaluated policy uses (V(s) + V(mirror s)) / 2
-    mirror_average: bool = True  # that mean also when acting in training and in the TD targets (~20% slower)
+    mirror_average: bool = True  # that mean also when acting in training and in the TD targets (~5% slower)
     mirror_augment: bool = True  # mirror each TD minibatch row with probability 1/2 (the scene's symmetry)
     weight_average_episodes: int = 0  # H > 0: validate, keep and ship an average of the weights over ~H episodes
 
