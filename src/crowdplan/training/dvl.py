@@ -252,7 +252,7 @@ class DVLTrainer(TrainingLoop):
         each stored s' needs V_target(s') once per sync, not once per time it is sampled
         (about 30 times at 100 minibatches of 100 per episode). Values are computed for
         the whole memory at the first minibatch after a sync and for new rows as they are
-        pushed (:meth:`_push`); the maths is Algorithm 1's, about 13% less arithmetic.
+        pushed (:meth:`_push`); the numbers are Algorithm 1's, at about 10% less time per episode.
         """
         if self.next_values is None:
             k = getattr(self.model, "members", 1)
