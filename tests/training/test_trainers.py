@@ -262,6 +262,38 @@ def test_a2cmp_attention_trains_resumes_and_loads_for_another_crowd_size(tmp_pat
     assert recs[0].extras["attention"].shape == (recs[0].steps, 5)
 
 
+def test_a2cmp_warm_start_begins_rl_from_a_run_trained_on_another_crowd_size(tmp_path):
+    from crowdplan.errors import CrowdplanError
+
+    two = load_config(overrides=[*A2_TINY, "a2cmp.encoder=attention", "sim.n_humans=2", "a2cmp.rl_episodes=4"])
+    A2CMPTrainer(two, tmp_path / "src", teacher=GoalSeeker(), progress=False).train()
+    source = load_policy("a2cmp", tmp_path / "src")
+    over = [*A2_TINY, "a2cmp.encoder=attention", "sim.n_humans=3", f"a2cmp.init_from={tmp_path / 'src'}"]
+    cfg = load_config(overrides=[*over, "a2cmp.rl_episodes=0"])
+    warm = A2CMPTrainer(cfg, tmp_path / "warm0", progress=False)  # no teacher: imitation is skipped
+    assert warm.stage == "rl"
+    assert warm.il_summary["source_humans"] == 2
+    for p1, p2 in zip(source.net.parameters(), warm.behaviour.parameters(), strict=True):
+        assert torch.equal(p1, p2)
+    warm.train()  # zero RL episodes: the kept model is the source's, validated in the new crowd
+    assert json.loads((tmp_path / "warm0" / "validation.jsonl").read_text().splitlines()[0])["episode"] == 0
+    # A killed warm-started run resumes from its own checkpoint, not the source's weights again.
+    cfg = load_config(overrides=over)
+    straight = A2CMPTrainer(cfg, tmp_path / "a", progress=False)
+    straight.train()
+    killed = A2CMPTrainer(cfg, tmp_path / "b", progress=False)
+    _kill_at(killed, 6)
+    with pytest.raises(_Killed):
+        killed.train()
+    resumed = A2CMPTrainer(cfg, tmp_path / "b", resume=True, progress=False)
+    resumed.train()
+    for p1, p2 in zip(straight.learner.parameters(), resumed.learner.parameters(), strict=True):
+        assert torch.equal(p1, p2)
+    mlp = load_config(overrides=[*A2_TINY, "sim.n_humans=3", f"a2cmp.init_from={tmp_path / 'src'}"])
+    with pytest.raises(CrowdplanError, match="different network"):
+        A2CMPTrainer(mlp, tmp_path / "bad", progress=False)
+
+
 def test_unicycle_dvl_trains_and_teaches_a2cmp_attention_which_loads_only_for_unicycle(tmp_path):
     from crowdplan.errors import CrowdplanError
     from crowdplan.policies.dvl import DVLPolicy

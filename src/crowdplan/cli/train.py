@@ -20,6 +20,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--teacher", help="A2CMP: DVL run folder or checkpoint giving the demonstrations (default: shipped DVL)"
     )
     p.add_argument("--no-il", action="store_true", help="A2CMP without imitation learning (the paper's ablation)")
+    p.add_argument(
+        "--init",
+        metavar="RUN",
+        help="A2CMP: start RL from this A2CMP run's weights instead of imitation (a2cmp.init_from)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_args(p)
     p.set_defaults(func=run)
@@ -39,6 +44,8 @@ def run(args: argparse.Namespace) -> int:
         extra = [f"seed={args.seed}"] if args.seed is not None else []
         if args.no_il:
             extra.append("a2cmp.imitation=false")
+        if args.init:
+            extra.append(f"a2cmp.init_from={args.init}")
         cfg = config_from_args(args, extra)
         run_dir = Path(args.out or f"runs/{args.algo}{'-noil' if args.no_il else ''}-seed{cfg.seed}")
     best = train(
@@ -63,7 +70,8 @@ def train(algo: str, cfg, run_dir: Path, resume: bool, overwrite: bool, teacher:
     from crowdplan.policies.registry import make_policy
     from crowdplan.training.a2cmp import A2CMPTrainer
 
-    teacher_policy = make_policy("dvl", cfg, teacher) if cfg.a2cmp.imitation else None
+    needs_teacher = cfg.a2cmp.imitation and not cfg.a2cmp.init_from
+    teacher_policy = make_policy("dvl", cfg, teacher) if needs_teacher else None
     return A2CMPTrainer(
         cfg, run_dir, teacher=teacher_policy, resume=resume, overwrite=overwrite, progress=progress
     ).train()

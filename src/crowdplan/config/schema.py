@@ -210,6 +210,7 @@ class A2CMPConfig:
     dagger_episodes: int = 500  # actor episodes per DAgger round
     dagger_epochs: int = 10  # epochs over the aggregated data after each round
     imitation: bool = True  # False gives the ablation "A2CMP without IL"
+    init_from: str = ""  # warm start: RL begins from this A2CMP run/checkpoint's weights, no demonstrations
     rl_episodes: int = 10000  # M
     lr: float = 0.0001  # Table 2: 0.001; with Adam that drifts the greedy policy (docs/paper-choices.md)
     rl_optimizer: str = "adam"  # adam | sgd (momentum 0.9), for reinforcement learning; the paper gives only the rate

@@ -86,8 +86,44 @@ class A2CMPTrainer(TrainingLoop):
         self.stream = stream_seed(cfg.seed, "a2cmp_rl" if self.ac.imitation else "a2cmp_noil_rl")
         if resume and (self.run_dir / "checkpoints" / "last.safetensors").is_file():
             self._load(self.run_dir / "checkpoints" / "last.safetensors")
+        elif self.ac.init_from:
+            self._warm_start(self.ac.init_from)
         if self.stage == "il" and teacher is None:
             raise ValueError("A2CMP with imitation needs a trained DVL teacher (or set a2cmp.imitation=false)")
+
+    def _warm_start(self, model: str) -> None:
+        """Begin RL from a trained A2CMP instead of imitation (curriculum: e.g. 5 humans, then 10).
+
+        The attention trunk reads any number of humans, so a model trained on a sparse crowd
+        is a sound start in a denser one; Table 1's MLP needs the same input size.
+        """
+        from crowdplan.errors import CrowdplanError
+        from crowdplan.training.checkpoint import load_policy
+
+        src = load_policy("a2cmp", model)
+        meta = src.checkpoint_meta
+        fix = "train the warm start with the same a2cmp.encoder, a2cmp.hidden_sizes, actions and kinematics"
+        same = (
+            (meta.get("encoder") or "mlp") == self.ac.encoder
+            and tuple(meta["hidden_sizes"]) == tuple(self.ac.hidden_sizes)
+            and src.actions.n == self.actions.n
+            and src.actions.kinematics == self.actions.kinematics
+            and (self.ac.encoder == "attention" or meta["input_dim"] == self.learner.input_dim)
+        )
+        if not same:
+            raise CrowdplanError(f"a2cmp.init_from={model!r} is a different network from this run's; {fix}")
+        try:
+            self.learner.load_state_dict(src.net.state_dict())
+        except RuntimeError as err:
+            raise CrowdplanError(f"a2cmp.init_from={model!r}: {str(err).splitlines()[0]}; {fix}") from None
+        self.behaviour.load_state_dict(self.learner.state_dict())
+        self.stage = "rl"
+        self.il_summary = {
+            "warm_start": str(model),
+            "source_episode": meta.get("episode"),
+            "source_humans": _source_humans(meta),
+            "source_validation": meta.get("best_validation"),
+        }
 
     def _encode(self, robot, humans):
         return joint_state(robot, humans, self.ac.frame)
@@ -292,3 +328,12 @@ class A2CMPTrainer(TrainingLoop):
         self.rng = ckpt.rng_from_json(meta["rng"])
         self.episode, self.stage, self.best = meta["episode"], meta["stage"], meta["best_validation"]
         self.elapsed_s, self.il_summary = meta.get("elapsed_s", 0.0), meta.get("il_summary")
+
+
+def _source_humans(meta: dict) -> int | None:
+    import tomllib
+
+    try:
+        return int(tomllib.loads(meta["config_toml"])["sim"]["n_humans"])
+    except (KeyError, ValueError, TypeError):
+        return None
