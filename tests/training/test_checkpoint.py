@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
@@ -42,3 +44,14 @@ def test_rng_state_round_trip():
     rng.random(3)
     clone = rng_from_json(rng_to_json(rng))
     assert rng.random() == clone.random()
+
+
+def test_a_bare_name_of_shipped_weights_resolves_to_the_package_file(tmp_path, monkeypatch):
+    from crowdplan.training.checkpoint import WEIGHTS_DIR, resolve_model_path
+
+    assert resolve_model_path("a2cmp", "a2cmp_attention") == WEIGHTS_DIR / "a2cmp_attention.safetensors"
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "a2cmp_attention").mkdir()  # a folder of that name in the working directory wins
+    with pytest.raises(CheckpointError, match="holds no checkpoint"):
+        resolve_model_path("a2cmp", "a2cmp_attention")
+    assert resolve_model_path("a2cmp", "no_such_weights") == Path("no_such_weights")  # then a missing file

@@ -16,7 +16,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default="orca",
         help="orca, dvl, sarl, a2cmp, a2cmp_attention or straight (a baseline that ignores the crowd)",
     )
-    p.add_argument("--model", help="run folder or checkpoint (default: the shipped weights)")
+    p.add_argument("--model", help="run folder, checkpoint or name of shipped weights (default: the shipped weights)")
     p.add_argument("--episodes", type=int, help="number of test cases (default 500)")
     p.add_argument("--phase", choices=("test", "val"), help="case set (default test)")
     p.add_argument("--sample", action="store_true", help="sample actions from the policy instead of greedy (A2CMP)")

@@ -18,7 +18,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--policy", default="orca", help="orca, dvl, sarl, a2cmp, a2cmp_attention or straight (ignored with --records)"
     )
-    p.add_argument("--model", help="run folder or checkpoint (default: the shipped weights)")
+    p.add_argument("--model", help="run folder, checkpoint or name of shipped weights (default: the shipped weights)")
     which = p.add_mutually_exclusive_group()
     which.add_argument("--case", type=int, help="the case index to draw (default 0, or the first record)")
     which.add_argument("--cases", help="several cases for a grid, e.g. 0,1,2,3 (or 'all' with --records)")

@@ -116,7 +116,10 @@ def rng_from_json(state: dict) -> np.random.Generator:
 
 
 def resolve_model_path(name: str, model: str | Path | None) -> Path:
-    """The checkpoint file for a policy: shipped weights, a run folder's best, or a file."""
+    """The checkpoint file for a policy: shipped weights, a run folder's best, or a file.
+
+    A bare name that is no path but names packaged weights (``a2cmp_attention_dense``) means those.
+    """
     if model is None:
         path = WEIGHTS_DIR / f"{name}.safetensors"
         if not path.is_file():
@@ -126,6 +129,9 @@ def resolve_model_path(name: str, model: str | Path | None) -> Path:
             )
         return path
     p = Path(model)
+    shipped = WEIGHTS_DIR / f"{model}.safetensors"
+    if not p.exists() and p.name == str(model) and shipped.is_file():
+        return shipped
     if p.is_dir():
         for cand in (
             p / "model.safetensors",
