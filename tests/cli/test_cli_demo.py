@@ -7,7 +7,7 @@ from crowdplan.training.checkpoint import WEIGHTS_DIR, load_checkpoint
 
 
 def test_shipped_weights_carry_provenance():
-    for name in ("dvl", "a2cmp", "a2cmp_attention"):
+    for name in ("dvl", "a2cmp", "a2cmp_attention", "a2cmp_attention_dense"):
         _, meta = load_checkpoint(WEIGHTS_DIR / f"{name}.safetensors", kind=name.split("_")[0])
         prov = meta["provenance"]
         assert prov["seed"] is not None and prov["command"]
