@@ -292,6 +292,11 @@ def test_a2cmp_warm_start_begins_rl_from_a_run_trained_on_another_crowd_size(tmp
     mlp = load_config(overrides=[*A2_TINY, "sim.n_humans=3", f"a2cmp.init_from={tmp_path / 'src'}"])
     with pytest.raises(CrowdplanError, match="different network"):
         A2CMPTrainer(mlp, tmp_path / "bad", progress=False)
+    assert not (tmp_path / "bad").exists()
+    missing = load_config(overrides=[*over[:-1], f"a2cmp.init_from={tmp_path / 'nowhere'}"])
+    with pytest.raises(CrowdplanError, match="does not exist"):
+        A2CMPTrainer(missing, tmp_path / "missing", progress=False)
+    assert not (tmp_path / "missing").exists()  # a bad start leaves no half-made run folder
 
 
 def test_unicycle_dvl_trains_and_teaches_a2cmp_attention_which_loads_only_for_unicycle(tmp_path):

@@ -59,6 +59,7 @@ class A2CMPTrainer(TrainingLoop):
         self.cfg, self.ac = cfg, cfg.a2cmp
         self.schedule, self.label = cfg.a2cmp, "a2cmp"
         algo = "a2cmp" if self.ac.imitation else "a2cmp_noil"
+        start = self._warm_start_source() if self.ac.init_from and not resume else None  # before any folder
         self.run_dir = prepare_run_dir(run_dir, cfg, algo, resume, overwrite)
         self.teacher = teacher
         self.progress = progress
@@ -87,12 +88,12 @@ class A2CMPTrainer(TrainingLoop):
         if resume and (self.run_dir / "checkpoints" / "last.safetensors").is_file():
             self._load(self.run_dir / "checkpoints" / "last.safetensors")
         elif self.ac.init_from:
-            self._warm_start(self.ac.init_from)
+            self._warm_start(start or self._warm_start_source())
         if self.stage == "il" and teacher is None:
             raise ValueError("A2CMP with imitation needs a trained DVL teacher (or set a2cmp.imitation=false)")
 
-    def _warm_start(self, model: str) -> None:
-        """Begin RL from a trained A2CMP instead of imitation (curriculum: e.g. 5 humans, then 10).
+    def _warm_start_source(self) -> A2CMPPolicy:
+        """The trained A2CMP that RL starts from (curriculum: e.g. 5 humans, then 10), checked.
 
         The attention trunk reads any number of humans, so a model trained on a sparse crowd
         is a sound start in a denser one; Table 1's MLP needs the same input size.
@@ -100,26 +101,38 @@ class A2CMPTrainer(TrainingLoop):
         from crowdplan.errors import CrowdplanError
         from crowdplan.training.checkpoint import load_policy
 
-        src = load_policy("a2cmp", model)
-        meta = src.checkpoint_meta
-        fix = "train the warm start with the same a2cmp.encoder, a2cmp.hidden_sizes, actions and kinematics"
+        src, model = load_policy("a2cmp", self.ac.init_from), self.ac.init_from
+        meta, actions = src.checkpoint_meta, ActionSet(self.cfg.actions, self.cfg.sim)
         same = (
             (meta.get("encoder") or "mlp") == self.ac.encoder
             and tuple(meta["hidden_sizes"]) == tuple(self.ac.hidden_sizes)
-            and src.actions.n == self.actions.n
-            and src.actions.kinematics == self.actions.kinematics
-            and (self.ac.encoder == "attention" or meta["input_dim"] == self.learner.input_dim)
+            and src.actions.n == actions.n
+            and src.actions.kinematics == actions.kinematics
+            and (self.ac.encoder == "attention" or meta["input_dim"] == joint_state_dim(self.cfg.sim.n_humans))
         )
         if not same:
-            raise CrowdplanError(f"a2cmp.init_from={model!r} is a different network from this run's; {fix}")
+            raise CrowdplanError(
+                f"a2cmp.init_from={model!r} is a different network from this run's; train the warm start "
+                "with the same a2cmp.encoder, a2cmp.hidden_sizes, actions and kinematics"
+            )
+        return src
+
+    def _warm_start(self, src: A2CMPPolicy) -> None:
+        """Copy the start's weights into both networks; RL begins at once, with no imitation."""
+        from crowdplan.errors import CrowdplanError
+
         try:
             self.learner.load_state_dict(src.net.state_dict())
         except RuntimeError as err:
-            raise CrowdplanError(f"a2cmp.init_from={model!r}: {str(err).splitlines()[0]}; {fix}") from None
+            raise CrowdplanError(
+                f"a2cmp.init_from={self.ac.init_from!r}: {str(err).splitlines()[0]}; use a start with the same "
+                "attention sizes"
+            ) from None
         self.behaviour.load_state_dict(self.learner.state_dict())
         self.stage = "rl"
+        meta = src.checkpoint_meta
         self.il_summary = {
-            "warm_start": str(model),
+            "warm_start": str(self.ac.init_from),
             "source_episode": meta.get("episode"),
             "source_humans": _source_humans(meta),
             "source_validation": meta.get("best_validation"),
