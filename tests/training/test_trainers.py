@@ -277,18 +277,9 @@ def test_a2cmp_warm_start_begins_rl_from_a_run_trained_on_another_crowd_size(tmp
         assert torch.equal(p1, p2)
     warm.train()  # zero RL episodes: the kept model is the source's, validated in the new crowd
     assert json.loads((tmp_path / "warm0" / "validation.jsonl").read_text().splitlines()[0])["episode"] == 0
-    # A killed warm-started run resumes from its own checkpoint, not the source's weights again.
-    cfg = load_config(overrides=over)
-    straight = A2CMPTrainer(cfg, tmp_path / "a", progress=False)
-    straight.train()
-    killed = A2CMPTrainer(cfg, tmp_path / "b", progress=False)
-    _kill_at(killed, 6)
-    with pytest.raises(_Killed):
-        killed.train()
-    resumed = A2CMPTrainer(cfg, tmp_path / "b", resume=True, progress=False)
-    resumed.train()
-    for p1, p2 in zip(straight.learner.parameters(), resumed.learner.parameters(), strict=True):
-        assert torch.equal(p1, p2)
+    # A killed warm-started run resumes from its own checkpoint, not the source's weights again
+    # (the helper passes a teacher; a warm start never asks it for demonstrations).
+    assert _train_kill_resume_a2cmp(load_config(overrides=over), tmp_path).il_summary["warm_start"]
     mlp = load_config(overrides=[*A2_TINY, "sim.n_humans=3", f"a2cmp.init_from={tmp_path / 'src'}"])
     with pytest.raises(CrowdplanError, match="different network"):
         A2CMPTrainer(mlp, tmp_path / "bad", progress=False)
