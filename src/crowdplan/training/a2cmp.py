@@ -343,10 +343,10 @@ class A2CMPTrainer(TrainingLoop):
         self.elapsed_s, self.il_summary = meta.get("elapsed_s", 0.0), meta.get("il_summary")
 
 
-def _source_humans(meta: dict) -> int | None:
+def _source_humans(meta: dict) -> int:
+    """The crowd size a checkpoint was trained on (its config already passed ``load_policy``)."""
     import tomllib
 
-    try:
-        return int(tomllib.loads(meta["config_toml"])["sim"]["n_humans"])
-    except (KeyError, ValueError, TypeError):
-        return None
+    from crowdplan.config.loader import config_from_dict
+
+    return config_from_dict(tomllib.loads(meta["config_toml"])).sim.n_humans
