@@ -29,6 +29,47 @@ def _suggest(key: str, options: typing.Iterable[str]) -> str:
     return f" (did you mean {close[0]!r}?)" if close else f" (known: {', '.join(sorted(options))})"
 
 
+def _as_float(value: Any, key: str) -> float:
+    """A finite float from a number or numeric string (NaN, +-inf and huge integers are refused)."""
+    if isinstance(value, bool):
+        raise ConfigError(f"{key}: expected a number, got {value!r}")
+    try:
+        out = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise ConfigError(f"{key}: expected a number, got {_short(value)}") from None
+    if math.isnan(out):
+        raise ConfigError(f"{key}: NaN is not a valid value; give a finite number")
+    if not math.isfinite(out):
+        raise ConfigError(f"{key}: {_short(value)} is not a valid value; give a finite number")
+    return out
+
+
+def _as_int(value: Any, key: str) -> int:
+    """An integer from an int, an integral float (``3.0``, ``1e3``) or a numeric string."""
+    if isinstance(value, bool):
+        raise ConfigError(f"{key}: expected an integer, got {value!r}")
+    if isinstance(value, int):
+        return value
+    if isinstance(value, str):
+        try:
+            return int(value.strip())
+        except ValueError:
+            pass
+    try:
+        as_float = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise ConfigError(f"{key}: expected an integer, got {_short(value)}") from None
+    if not as_float.is_integer():
+        raise ConfigError(f"{key}: expected an integer, got {_short(value)}")
+    return int(as_float)
+
+
+def _short(value: Any) -> str:
+    """``repr`` of a user value, cut so one bad value cannot flood the one-line error."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def _coerce(value: Any, annotation: Any, key: str) -> Any:
     """Check ``value`` against a field annotation, converting TOML/CLI forms."""
     origin = typing.get_origin(annotation)
@@ -36,7 +77,7 @@ def _coerce(value: Any, annotation: Any, key: str) -> Any:
         if isinstance(value, str):
             value = [v for v in value.replace("(", "").replace(")", "").split(",") if v.strip()]
         if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{key}: expected a list, got {value!r}")
+            raise ConfigError(f"{key}: expected a list, got {_short(value)}")
         (item_type, *_rest) = typing.get_args(annotation)
         return tuple(_coerce(v, item_type, key) for v in value)
     if annotation is bool:
@@ -44,30 +85,14 @@ def _coerce(value: Any, annotation: Any, key: str) -> Any:
             return value
         if isinstance(value, str) and value.lower() in ("true", "false", "1", "0", "yes", "no"):
             return value.lower() in ("true", "1", "yes")
-        raise ConfigError(f"{key}: expected true or false, got {value!r}")
+        raise ConfigError(f"{key}: expected true or false, got {_short(value)}")
     if annotation is int:
-        if isinstance(value, bool):
-            raise ConfigError(f"{key}: expected an integer, got {value!r}")
-        try:
-            as_float = float(value)
-        except (TypeError, ValueError):
-            raise ConfigError(f"{key}: expected an integer, got {value!r}") from None
-        if not as_float.is_integer():
-            raise ConfigError(f"{key}: expected an integer, got {value!r}")
-        return int(as_float)
+        return _as_int(value, key)
     if annotation is float:
-        if isinstance(value, bool):
-            raise ConfigError(f"{key}: expected a number, got {value!r}")
-        try:
-            out = float(value)
-        except (TypeError, ValueError):
-            raise ConfigError(f"{key}: expected a number, got {value!r}") from None
-        if math.isnan(out):
-            raise ConfigError(f"{key}: NaN is not a valid value")
-        return out
+        return _as_float(value, key)
     if annotation is str:
         if not isinstance(value, str):
-            raise ConfigError(f"{key}: expected a string, got {value!r}")
+            raise ConfigError(f"{key}: expected a string, got {_short(value)}")
         return value
     raise ConfigError(f"{key}: unsupported field type {annotation!r}")
 
@@ -83,7 +108,7 @@ def _build(cls: type, data: dict[str, Any], prefix: str) -> Any:
         annotation = hints[key]
         if dataclasses.is_dataclass(annotation):
             if not isinstance(value, dict):
-                raise ConfigError(f"{full}: expected a table of settings, got {value!r}")
+                raise ConfigError(f"{full}: expected a table of settings, got {_short(value)}")
             kwargs[key] = _build(annotation, value, f"{full}.")
         else:
             kwargs[key] = _coerce(value, annotation, full)
@@ -115,7 +140,7 @@ def config_to_dict(cfg: Any) -> dict[str, Any]:
 def _parse_cli_value(text: str) -> Any:
     try:
         return json.loads(text)
-    except json.JSONDecodeError:
+    except (ValueError, RecursionError):  # not JSON, an integer past Python's digit limit, or absurdly nested
         return text
 
 
@@ -143,11 +168,17 @@ def load_config(path: str | Path | None = None, overrides: typing.Sequence[str] 
     if path is not None:
         p = Path(path)
         if not p.is_file():
-            raise ConfigError(f"config file {str(p)!r} does not exist")
+            what = "is a folder, not a file" if p.is_dir() else "does not exist"
+            raise ConfigError(f"config file {str(p)!r} {what}")
         try:
-            data = tomllib.loads(p.read_text())
-        except tomllib.TOMLDecodeError as err:
-            raise ConfigError(f"config file {str(p)!r} is not valid TOML: {err}") from None
+            data = tomllib.loads(p.read_text(encoding="utf-8"))
+        except UnicodeDecodeError:
+            raise ConfigError(f"config file {str(p)!r} is not UTF-8 text (a binary file?); give a TOML file") from None
+        except OSError as err:
+            raise ConfigError(f"cannot read config file {str(p)!r}: {err.strerror or err}") from None
+        except (ValueError, RecursionError) as err:  # TOMLDecodeError, or an integer past the digit limit
+            first = str(err).splitlines()[0] if str(err) else type(err).__name__
+            raise ConfigError(f"config file {str(p)!r} is not valid TOML: {first}") from None
     return config_from_dict(apply_overrides(data, overrides))
 
 

@@ -9,11 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields
 
-from crowdplan.errors import CrowdplanError
-
-
-class ConfigValueError(CrowdplanError):
-    """A configuration value is out of range; the message names the key and the fix."""
+# ConfigValueError lives beside the bounds it reports; imported from here as before.
+from crowdplan.config.limits import ConfigValueError, check_section, check_sim
 
 
 def _check(cond: bool, key: str, msg: str) -> None:
@@ -61,6 +58,7 @@ class SimConfig:
             _check(getattr(self, key) > 0, f"sim.{key}", "must be positive")
         _check(self.position_noise_m >= 0, "sim.position_noise_m", "must be non-negative")
         _check(self.discomfort_dist_m >= 0, "sim.discomfort_dist_m", "must be non-negative")
+        check_sim(self)  # finite, physical, bounded cost (config/limits.py)
 
     @property
     def turn_limit(self) -> float | None:
@@ -279,6 +277,7 @@ class EvalConfig:
     def __post_init__(self) -> None:
         _check(self.episodes >= 1, "eval.episodes", "must be at least 1")
         _choice(self.phase, "eval.phase", ("test", "val", "train"))
+        check_section(self, "eval")
 
 
 @dataclass(frozen=True)
@@ -296,6 +295,12 @@ class Config:
 
     def __post_init__(self) -> None:
         _check(self.seed >= 0, "seed", "must be non-negative")
+        # Every number of every section, also for sections built directly in Python (config/limits.py).
+        check_section(self, "")
+        for f in fields(self):
+            section = getattr(self, f.name)
+            if f.name != "sim" and hasattr(section, "__dataclass_fields__"):
+                check_section(section, f.name)
 
 
 SECTIONS = {f.name: f for f in fields(Config)}
