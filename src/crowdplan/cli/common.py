@@ -3,8 +3,67 @@
 from __future__ import annotations
 
 import argparse
+import math
+import sys
+import typing
+from collections.abc import Callable
 
 from crowdplan.config import Config, load_config
+
+# Largest figure resolution: 1000 dpi already gives a 5000-pixel frame; more only exhausts memory.
+MAX_DPI = 1000
+MAX_COUNT = 10_000_000  # any count of cases, frames, labels or steps on the command line
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with crowdplan's error format: one line, ``crowdplan: error: ...``, exit status 2."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        where = self.prog.removeprefix("crowdplan").strip()
+        hint = f"crowdplan {where} --help" if where else "crowdplan --help"
+        print(f"crowdplan: error: {f'{where}: ' if where else ''}{message} (see {hint})", file=sys.stderr)
+        sys.exit(2)
+
+
+def int_in(lo: int, hi: int = MAX_COUNT, what: str | None = None) -> Callable[[str], int]:
+    """An argparse type: an integer in ``[lo, hi]``, with a one-line message otherwise."""
+    what = what or ("a positive integer" if lo == 1 else "a non-negative integer" if lo == 0 else "an integer")
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text[:40]!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"expected {what} between {lo} and {hi}, got {value}")
+        return value
+
+    parse.__name__ = what
+    return parse
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number above zero."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text[:40]!r}") from None
+    if not (math.isfinite(value) and 0 < value <= 1e6):
+        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text[:40]!r}")
+    return value
+
+
+def fraction(text: str) -> float:
+    """An argparse type: a number in (0, 1]."""
+    value = positive_float(text)
+    if value > 1:
+        raise argparse.ArgumentTypeError(f"expected a fraction in (0, 1], got {text[:40]!r}")
+    return value
+
+
+positive_int = int_in(1)
+non_negative_int = int_in(0)
+dpi_int = int_in(1, MAX_DPI, "a resolution in dots per inch")
 
 
 def add_config_args(p: argparse.ArgumentParser) -> None:
@@ -18,7 +77,7 @@ def add_config_args(p: argparse.ArgumentParser) -> None:
         metavar="SECTION.KEY=VALUE",
         help="override one setting, e.g. --set sim.n_humans=10 (repeatable)",
     )
-    p.add_argument("--humans", type=int, help="number of humans (sim.n_humans)")
+    p.add_argument("--humans", type=non_negative_int, help="number of humans (sim.n_humans)")
     p.add_argument("--scenario", choices=("circle_crossing", "square_crossing"), help="sim.scenario")
     p.add_argument(
         "--unicycle",

@@ -7,15 +7,15 @@ import json
 import time
 from pathlib import Path
 
-from crowdplan.cli.common import add_config_args, config_from_args
+from crowdplan.cli.common import add_config_args, config_from_args, non_negative_int, positive_int
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="evaluate the shipped models on 100 test cases; write a figure and an animation")
-    p.add_argument("--episodes", type=int, default=100, help="test cases per policy (default 100)")
+    p.add_argument("--episodes", type=positive_int, default=100, help="test cases per policy (default 100)")
     p.add_argument("--out", default="outputs/demo", help="folder for the table, figure and animation")
     p.add_argument(
-        "--case", type=int, default=None, help="test case to draw and animate (default: first A2CMP success)"
+        "--case", type=non_negative_int, help="test case to draw and animate (default: first A2CMP success)"
     )
     add_config_args(p)
     p.set_defaults(func=run)

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from crowdplan.cli.common import add_config_args, config_from_args
+from crowdplan.cli.common import add_config_args, config_from_args, int_in, positive_int
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -17,13 +17,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="orca, dvl, sarl, a2cmp, a2cmp_attention or straight (a baseline that ignores the crowd)",
     )
     p.add_argument("--model", help="run folder, checkpoint or name of shipped weights (default: the shipped weights)")
-    p.add_argument("--episodes", type=int, help="number of test cases (default 500)")
+    p.add_argument("--episodes", type=positive_int, help="number of test cases (default 500)")
     p.add_argument("--phase", choices=("test", "val"), help="case set (default test)")
     p.add_argument("--sample", action="store_true", help="sample actions from the policy instead of greedy (A2CMP)")
     p.add_argument(
         "--nearest-n", action="store_true", help="fixed-input DVL/A2CMP models read the nearest humans of larger crowds"
     )
-    p.add_argument("--batch", type=int, default=1, help="episodes stepped at once (1 gives true per-step latency)")
+    p.add_argument("--batch", type=int_in(1, 4096), default=1,
+                   help="episodes stepped at once (1 gives true per-step latency)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--csv", help="write one row per episode to this CSV file")
     p.add_argument("--records", help="save the episode records (.npz) for figures and animations")
@@ -31,11 +32,22 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def check_outputs(args: argparse.Namespace) -> None:
+    """Check every file this command will write before the evaluation starts."""
+    from crowdplan.paths import check_output_file
+
+    if args.csv:
+        check_output_file(args.csv, "--csv file")
+    if args.records:
+        check_output_file(args.records, "--records file", (".npz",))
+
+
 def run(args: argparse.Namespace) -> int:
-    from crowdplan.evaluation.runner import evaluate, write_episode_csv
+    from crowdplan.evaluation.runner import evaluate, strict_json, write_episode_csv
     from crowdplan.evaluation.table import table3
     from crowdplan.policies.registry import make_policy
 
+    check_outputs(args)
     cfg = config_from_args(args)
     policy = make_policy(args.policy, cfg, args.model, mode="sample" if args.sample else "greedy")
     if args.nearest_n and hasattr(policy, "crowd"):
@@ -48,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
 
         save_records(result.records, Path(args.records), cfg)
     if args.json:
-        print(json.dumps({"policy": args.policy, **result.summary}, indent=2))
+        print(json.dumps(strict_json({"policy": args.policy, **result.summary}), indent=2, allow_nan=False))
     else:
         s = result.summary
         print(table3({args.policy: s}))

@@ -19,7 +19,9 @@ COMMANDS = ("evaluate", "train", "reproduce", "demo", "render", "plot", "report"
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="crowdplan", description="Robot motion planning in dense, dynamic crowds.")
+    from crowdplan.cli.common import Parser
+
+    parser = Parser(prog="crowdplan", description="Robot motion planning in dense, dynamic crowds.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
         importlib.import_module(f"crowdplan.cli.{name}").add_parser(sub)

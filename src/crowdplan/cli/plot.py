@@ -4,16 +4,18 @@ from __future__ import annotations
 
 import argparse
 
+from crowdplan.cli.common import dpi_int, fraction, positive_int
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("plot", help="training curves (paper Fig. 4) from run folders' metrics.jsonl")
     p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="training-run folders (or a reproduce folder)")
     p.add_argument("--out", default="curves.png", help="figure to write (default curves.png)")
-    p.add_argument("--window", type=int, default=100, help="moving-average window in episodes (default 100)")
-    p.add_argument("--tolerance", type=float, default=0.1,
+    p.add_argument("--window", type=positive_int, default=100, help="moving-average window in episodes (default 100)")
+    p.add_argument("--tolerance", type=fraction, default=0.1,
                    help="convergence band as a fraction of the smoothed reward's range (default 0.1)")
     p.add_argument("--labels", help="comma-separated legend labels, one per run (default: run.json's algo)")
-    p.add_argument("--dpi", type=int, default=100, help="resolution")
+    p.add_argument("--dpi", type=dpi_int, default=100, help="resolution")
     p.set_defaults(func=run)
 
 

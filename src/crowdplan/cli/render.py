@@ -9,7 +9,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from crowdplan.cli.common import add_config_args, config_from_args
+from crowdplan.cli.common import (
+    add_config_args,
+    config_from_args,
+    dpi_int,
+    non_negative_int,
+    positive_float,
+    positive_int,
+)
 from crowdplan.errors import CrowdplanError
 
 
@@ -20,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--model", help="run folder, checkpoint or name of shipped weights (default: the shipped weights)")
     which = p.add_mutually_exclusive_group()
-    which.add_argument("--case", type=int, help="the case index to draw (default 0, or the first record)")
+    which.add_argument("--case", type=non_negative_int, help="the case index to draw (default 0, or the first record)")
     which.add_argument("--cases", help="several cases for a grid, e.g. 0,1,2,3 (or 'all' with --records)")
     p.add_argument("--phase", default="test", choices=("test", "val", "train"), help="case set (default test)")
     p.add_argument("--records", help="draw from this records file (crowdplan evaluate --records) instead of running")
@@ -28,10 +35,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scenario-figure", action="store_true", help="--out shows starts and goals, not trajectories")
     p.add_argument("--animate", metavar="FILE", help="animation to write (.gif or .mp4); one per case with several")
     p.add_argument("--overlay", default="auto", help="action heat map: auto, none, action_values or action_probs")
-    p.add_argument("--label-every", type=int, default=4, help="time labels every this many steps (0: none)")
-    p.add_argument("--dpi", type=int, default=100, help="resolution of figures and frames")
-    p.add_argument("--fps", type=float, help="animation frames per second (default: real time)")
-    p.add_argument("--stride", type=int, default=1, help="animate every this many steps")
+    p.add_argument("--label-every", type=non_negative_int, default=4,
+                   help="time labels every this many steps (0: none)")
+    p.add_argument("--dpi", type=dpi_int, default=100, help="resolution of figures and frames")
+    p.add_argument("--fps", type=positive_float, help="animation frames per second (default: real time)")
+    p.add_argument("--stride", type=positive_int, default=1, help="animate every this many steps")
     p.add_argument("--sample", action="store_true", help="sample actions from the policy instead of greedy (A2CMP)")
     p.add_argument("--save-records", metavar="FILE", help="also save the episodes run here (.npz)")
     add_config_args(p)

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import argparse
 
+from crowdplan.cli.common import positive_int
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("ship-weights", help="copy trained models into the package weights, with their provenance")
     p.add_argument("repro_dir", nargs="?", help="folder written by `crowdplan reproduce` (ships its dvl and a2cmp)")
     p.add_argument("--run", help="one training run folder to ship instead")
     p.add_argument("--name", help="with --run: the shipped model's name, e.g. a2cmp_attention")
-    p.add_argument("--episodes", type=int, default=500, help="with --run: test cases for the provenance (default 500)")
+    p.add_argument("--episodes", type=positive_int, default=500,
+                   help="with --run: test cases for the provenance (default 500)")
     p.add_argument("--dest", help="destination folder (default: the package's weights/)")
     p.set_defaults(func=run)
 

@@ -154,3 +154,12 @@ def check_sim(sim: Any) -> None:
     for key in ("robot_radius_m", "human_radius_m"):
         if getattr(sim, key) >= sim.circle_radius_m:
             _fail(f"sim.{key}", f"must be smaller than sim.circle_radius_m ({_fmt(sim.circle_radius_m)} m)")
+
+
+def check_relations(cfg: Any) -> None:
+    """Settings that are each in range but cannot run together; called once the whole config exists."""
+    if cfg.dvl.il_episodes < 1:
+        _fail("dvl.il_episodes", "DVL first learns V from ORCA demonstrations (Algorithm 1); give at least 1")
+    a2 = cfg.a2cmp
+    if a2.imitation and not a2.init_from and a2.il_episodes < 1:
+        _fail("a2cmp.il_episodes", "imitation needs at least 1 demonstration; or set a2cmp.imitation=false")

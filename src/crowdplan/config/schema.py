@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass, field, fields
 
 # ConfigValueError lives beside the bounds it reports; imported from here as before.
-from crowdplan.config.limits import ConfigValueError, check_section, check_sim
+from crowdplan.config.limits import ConfigValueError, check_relations, check_section, check_sim
 
 
 def _check(cond: bool, key: str, msg: str) -> None:
@@ -301,6 +301,7 @@ class Config:
             section = getattr(self, f.name)
             if f.name != "sim" and hasattr(section, "__dataclass_fields__"):
                 check_section(section, f.name)
+        check_relations(self)
 
 
 SECTIONS = {f.name: f for f in fields(Config)}

@@ -3,15 +3,18 @@
 from __future__ import annotations
 
 import csv
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from crowdplan.config import Config
+from crowdplan.errors import CrowdplanError
 from crowdplan.evaluation.metrics import episode_row, summarize
 from crowdplan.policies.base import Policy
 from crowdplan.rollout import EpisodeRecord, RolloutStats, cases_for, run_episodes
+from crowdplan.threads import single_threaded
 
 
 @dataclass
@@ -38,6 +41,10 @@ def evaluate(
     """
     n = episodes if episodes is not None else cfg.eval.episodes
     phase = phase or cfg.eval.phase
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise CrowdplanError(f"episodes must be a positive integer, got {n!r}")
+    if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1:
+        raise CrowdplanError(f"batch_size must be a positive integer, got {batch_size!r}")
     stats = RolloutStats()
     bar = None
     if progress:
@@ -45,15 +52,16 @@ def evaluate(
 
         bar = tqdm(total=n, desc=f"evaluate {policy.name}", unit="ep", leave=False)
     try:
-        records = run_episodes(
-            cfg,
-            policy,
-            cases_for(phase, n),
-            np.random.default_rng(np.random.SeedSequence([7, seed])),
-            batch_size=batch_size,
-            on_episode=(lambda _rec: bar.update(1)) if bar is not None else None,
-            stats=stats,
-        )
+        with single_threaded():  # the library is as fast as the CLI (crowdplan/threads.py)
+            records = run_episodes(
+                cfg,
+                policy,
+                cases_for(phase, n),
+                np.random.default_rng(np.random.SeedSequence([7, seed])),
+                batch_size=batch_size,
+                on_episode=(lambda _rec: bar.update(1)) if bar is not None else None,
+                stats=stats,
+            )
     finally:
         if bar is not None:
             bar.close()
@@ -63,9 +71,21 @@ def evaluate(
     return EvaluationResult(policy.name, summary, records)
 
 
+def strict_json(value):
+    """``value`` with every NaN or infinity replaced by None, so ``json.dumps`` writes strict JSON (``null``)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: strict_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [strict_json(v) for v in value]
+    return value
+
+
 def write_episode_csv(result: EvaluationResult, cfg: Config, path: str | Path) -> None:
     """One row per episode: case, outcome, time, return, minimum separation, path length."""
     rows = [episode_row(r, cfg.reward, cfg.sim.discomfort_dist_m) for r in result.records]
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
     with open(path, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]) if rows else ["case"])
         writer.writeheader()
