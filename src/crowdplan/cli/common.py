@@ -34,8 +34,11 @@ def int_in(lo: int, hi: int = MAX_COUNT, what: str | None = None) -> Callable[[s
             value = int(text.strip())
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected {what}, got {text[:40]!r}") from None
-        if not lo <= value <= hi:
-            raise argparse.ArgumentTypeError(f"expected {what} between {lo} and {hi}, got {value}")
+        if value < lo:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {value}" if lo in (0, 1) else
+                                             f"expected {what} of at least {lo}, got {value}")
+        if value > hi:
+            raise argparse.ArgumentTypeError(f"expected {what} of at most {hi}, got {value}")
         return value
 
     parse.__name__ = what

@@ -28,6 +28,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _os_error_types() -> tuple[type[BaseException], ...]:
+    """OS-level failures (disk full, permissions, a path that vanished), incl. safetensors' own write error."""
+    try:
+        from safetensors import SafetensorError
+    except ImportError:  # pragma: no cover - safetensors is a dependency
+        return (OSError,)
+    return (OSError, SafetensorError)
+
+
+def _one_line(err: BaseException) -> str:
+    if isinstance(err, OSError) and err.strerror:
+        where = f": {err.filename!r}" if err.filename else ""
+        return f"{err.strerror}{where}"
+    text = str(err).strip().splitlines()
+    return text[0] if text else type(err).__name__
+
+
 def main(argv: list[str] | None = None) -> int:
     from crowdplan.errors import CrowdplanError
 
@@ -36,6 +53,11 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except CrowdplanError as err:
         print(f"crowdplan: error: {err}", file=sys.stderr)
+        return 2
+    except _os_error_types() as err:
+        # Last line of defence: paths are checked before work starts (crowdplan/paths.py), but a disk can
+        # still fill or a folder vanish mid-run. Programming errors (TypeError, ...) still raise.
+        print(f"crowdplan: error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("crowdplan: interrupted", file=sys.stderr)

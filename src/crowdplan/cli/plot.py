@@ -21,7 +21,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from crowdplan.errors import CrowdplanError
+    from crowdplan.paths import FIGURE_SUFFIXES, check_output_file
     from crowdplan.visualization.curves import find_runs, plot_training_curves
+
+    check_output_file(args.out, "--out figure", FIGURE_SUFFIXES)
 
     labels = [s.strip() for s in args.labels.split(",")] if args.labels else None
     if labels is not None and len(labels) != len(find_runs(args.run_dirs)):

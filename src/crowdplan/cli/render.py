@@ -34,7 +34,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="figure to write (.png, .pdf, .svg)")
     p.add_argument("--scenario-figure", action="store_true", help="--out shows starts and goals, not trajectories")
     p.add_argument("--animate", metavar="FILE", help="animation to write (.gif or .mp4); one per case with several")
-    p.add_argument("--overlay", default="auto", help="action heat map: auto, none, action_values or action_probs")
+    p.add_argument("--overlay", default="auto", choices=("auto", "none", "action_values", "action_probs"),
+                   help="action heat map: auto, none, action_values or action_probs")
     p.add_argument("--label-every", type=non_negative_int, default=4,
                    help="time labels every this many steps (0: none)")
     p.add_argument("--dpi", type=dpi_int, default=100, help="resolution of figures and frames")
@@ -53,9 +54,12 @@ def _indices(args: argparse.Namespace) -> list[int] | None:
     if args.cases.strip() == "all":
         return None
     try:
-        return [int(c) for c in args.cases.split(",") if c.strip()]
+        cases = [int(c) for c in args.cases.split(",") if c.strip()]
     except ValueError:
-        raise CrowdplanError(f"--cases {args.cases!r}: give comma-separated case numbers, e.g. 0,1,2,3") from None
+        cases = [-1]
+    if not cases or min(cases) < 0:
+        raise CrowdplanError(f"--cases {args.cases[:40]!r}: give comma-separated case numbers, e.g. 0,1,2,3")
+    return cases
 
 
 def _episodes(args: argparse.Namespace):
@@ -95,9 +99,22 @@ def _episodes(args: argparse.Namespace):
     return records, cfg
 
 
-def run(args: argparse.Namespace) -> int:
+def check_outputs(args: argparse.Namespace) -> None:
+    """Check every file this command will write before any episode runs."""
+    from crowdplan.paths import ANIMATION_SUFFIXES, FIGURE_SUFFIXES, check_output_file
+
     if not (args.out or args.animate):
         raise CrowdplanError("nothing to write: pass --out FIGURE.png and/or --animate FILE.gif")
+    if args.out:
+        check_output_file(args.out, "--out figure", FIGURE_SUFFIXES)
+    if args.animate:
+        check_output_file(args.animate, "--animate file", ANIMATION_SUFFIXES)
+    if args.save_records:
+        check_output_file(args.save_records, "--save-records file", (".npz",))
+
+
+def run(args: argparse.Namespace) -> int:
+    check_outputs(args)
     records, cfg = _episodes(args)
     if args.out:
         if args.scenario_figure:

@@ -13,6 +13,13 @@ from __future__ import annotations
 import numpy as np
 
 
+class ShapeError(KeyError):
+    """Saved weights do not fit the network; a KeyError (as a missing tensor is) whose text reads plainly."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else "shape mismatch"
+
+
 def dense_forward(
     weights: list[np.ndarray], biases: list[np.ndarray], h: np.ndarray, last_relu: bool
 ) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -178,9 +185,13 @@ class MLP(NumpyRegressor):
         return out
 
     def _load_params(self, state: dict[str, np.ndarray]) -> None:
+        extra = sorted(set(state) - {f"layer{i}.{p}" for i in range(len(self.weights)) for p in ("weight", "bias")})
+        if extra:
+            raise ShapeError(f"{extra[0]} is not a tensor of this {len(self.weights)}-layer network")
         for i in range(len(self.weights)):
             w, b = np.asarray(state[f"layer{i}.weight"]), np.asarray(state[f"layer{i}.bias"])
-            if w.shape != self.weights[i].shape or b.shape != self.biases[i].shape:
-                raise KeyError(f"layer{i} has shape {w.shape}, expected {self.weights[i].shape}")
+            for name, got, want in ((f"layer{i}.weight", w, self.weights[i]), (f"layer{i}.bias", b, self.biases[i])):
+                if got.shape != want.shape:  # name the tensor that differs, not only the first layer's weight
+                    raise ShapeError(f"{name} has shape {got.shape}, expected {want.shape}")
             self.weights[i] = w.astype(np.float32).copy()
             self.biases[i] = b.astype(np.float32).copy()

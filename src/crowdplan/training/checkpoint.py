@@ -64,15 +64,83 @@ def load_checkpoint(path: str | Path, kind: str | None = None) -> tuple[dict[str
         ) from None
     if header.get("format") != FORMAT:
         raise CheckpointError(f"{str(path)!r} is not a crowdplan checkpoint (no '{FORMAT}' tag)")
-    if int(header.get("version", -1)) > VERSION:
-        raise CheckpointError(f"{str(path)!r} was written by a newer crowdplan (format {header['version']}); upgrade")
+    version = str(header.get("version", ""))
+    if not version.isdigit() or len(version) > 6:
+        raise CheckpointError(f"checkpoint {str(path)!r} has a damaged format version {version[:20]!r}")
+    if int(version) > VERSION:
+        raise CheckpointError(f"{str(path)!r} was written by a newer crowdplan (format {version}); upgrade")
     try:
         meta = json.loads(header["json"])
-    except (KeyError, json.JSONDecodeError):
+    except (KeyError, ValueError, RecursionError):
         raise CheckpointError(f"checkpoint {str(path)!r} has damaged metadata") from None
+    _check_meta(meta, path)
     if kind is not None and meta.get("kind") != kind:
         raise CheckpointError(f"{str(path)!r} holds a {meta.get('kind')!r} model, not a {kind!r} model")
+    _check_finite(tensors, path)
     return tensors, meta
+
+
+_ARCH_KEYS = ("embed_sizes", "score_sizes", "feature_sizes", "value_sizes", "attention_hidden")
+_MAX_INPUT_DIM = 100_000
+
+
+def _is_count(value: Any, lo: int, hi: int) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and lo <= value <= hi
+
+
+def _sizes_ok(value: Any) -> bool:
+    from crowdplan.config.limits import MAX_LAYER_WIDTH, MAX_LAYERS
+
+    items = value if isinstance(value, list) else [value]
+    return 1 <= len(items) <= MAX_LAYERS and all(_is_count(v, 1, MAX_LAYER_WIDTH) for v in items)
+
+
+def _check_meta(meta: Any, path: Path) -> None:
+    """The metadata fields a policy is rebuilt from must have their types, so a crafted file gives one line."""
+
+    def bad(key: str, want: str) -> CheckpointError:
+        return CheckpointError(f"checkpoint {str(path)!r} has damaged metadata: {key!r} must be {want}")
+
+    if not isinstance(meta, dict):
+        raise CheckpointError(f"checkpoint {str(path)!r} has damaged metadata (a {type(meta).__name__}, not a table)")
+    if not isinstance(meta.get("kind"), str):
+        raise bad("kind", "a model name such as 'dvl'")
+    for key in ("config_toml", "encoder", "value_net", "stage"):
+        if meta.get(key) is not None and not isinstance(meta[key], str):
+            raise bad(key, "text")
+    if meta.get("input_dim") is not None and not _is_count(meta["input_dim"], 1, _MAX_INPUT_DIM):
+        raise bad("input_dim", f"an integer in [1, {_MAX_INPUT_DIM}]")
+    for key in ("episode", "seed"):
+        if key in meta and not _is_count(meta[key], 0, 2**63 - 1):
+            raise bad(key, "a non-negative integer")
+    if "hidden_sizes" in meta and not (isinstance(meta["hidden_sizes"], list) and _sizes_ok(meta["hidden_sizes"])):
+        raise bad("hidden_sizes", "a list of positive layer widths")
+    if meta["kind"] == "a2cmp" and len(meta.get("hidden_sizes") or [0, 0]) != 2:
+        raise bad("hidden_sizes", "two layer widths for an A2CMP network (Table 1)")
+    arch = meta.get("architecture")
+    if arch is not None:
+        if not isinstance(arch, dict) or not set(arch) <= set(_ARCH_KEYS):
+            raise bad("architecture", f"a table of {', '.join(_ARCH_KEYS)}")
+        for key, value in arch.items():
+            if not _sizes_ok(value) or (key == "attention_hidden") != isinstance(value, int):
+                raise bad(f"architecture.{key}", "a positive layer width" if key == "attention_hidden"
+                          else "a list of positive layer widths")
+
+
+def _check_finite(tensors: dict[str, torch.Tensor], path: Path) -> None:
+    """Refuse NaN or infinite values in any floating tensor.
+
+    Why every one: weights, optimiser moments, replay memory and cached TD targets are all
+    finite in a healthy run, so a non-finite entry means a diverged or tampered file, whose
+    policy would score 0.00 with a path length of nan instead of failing.
+    """
+    for name, t in tensors.items():
+        if t.is_floating_point() and t.numel() and not bool(torch.isfinite(t).all()):
+            bad = int((~torch.isfinite(t)).sum())
+            raise CheckpointError(
+                f"checkpoint {str(path)!r} holds {bad} NaN or infinite value(s) in tensor {name!r}; "
+                "it is damaged or its training diverged: use another checkpoint"
+            )
 
 
 def prefixed(prefix: str, state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:

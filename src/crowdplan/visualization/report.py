@@ -164,6 +164,7 @@ def write_report(root: str | Path, out: str | Path, *, cases: int = 4, animation
         dpi, max_frames: figure resolution (animations use 80% of it) and animation length; they set the file size.
     """
     from crowdplan.evaluation.table import table3
+    from crowdplan.paths import check_output_dir, check_output_file
     from crowdplan.visualization.animation import save_animation
     from crowdplan.visualization.common import figure_png
     from crowdplan.visualization.curves import training_curves_figure
@@ -173,6 +174,9 @@ def write_report(root: str | Path, out: str | Path, *, cases: int = 4, animation
     out = Path(out)
     if out.suffix.lower() not in (".html", ".htm"):
         raise CrowdplanError(f"report file {str(out)!r} must end in .html (the Markdown twin is written beside it)")
+    check_output_file(out, "report file")
+    check_output_file(out.with_suffix(".md"), "report's Markdown twin")
+    check_output_dir(out.with_name(f"{out.stem}_files"), "report's image folder")
     data = gather(root, episodes=episodes, progress=progress)
     assets = out.with_name(f"{out.stem}_files")
     assets.mkdir(parents=True, exist_ok=True)
