@@ -77,3 +77,24 @@ def test_plot_overlays_runs_and_reports_convergence(tmp_path):
 def test_not_a_run_folder(tmp_path):
     with pytest.raises(CrowdplanError, match="metrics.jsonl"):
         find_runs([tmp_path])
+
+
+def test_a_run_keeps_its_colour_whatever_the_order_of_runs(tmp_path):
+    n = 30
+    dvl = write_run(tmp_path / "dvl", "dvl", [0.0] * n, ["timeout"] * n)
+    a2 = write_run(tmp_path / "a2cmp", "a2cmp", [1.0] * n, ["success"] * n)
+    noil = write_run(tmp_path / "a2cmp_noil", "a2cmp_noil", [0.5] * n, ["success"] * n)
+
+    def colours(order):
+        fig, _ = training_curves_figure(order, window=5)
+        return {line.get_label(): line.get_color() for line in fig.axes[0].get_lines() if line.get_label()[0] != "_"}
+
+    first, second = colours([dvl, noil, a2]), colours([tmp_path])  # reproduce order vs the report's sorted order
+    assert first == second and len(set(first.values())) == 3
+
+
+def test_two_runs_of_one_algorithm_get_two_colours(tmp_path):
+    from crowdplan.visualization.common import run_colors
+
+    assert run_colors(["dvl", "dvl", "other"])[0] == run_colors(["dvl"])[0]
+    assert len(set(run_colors(["dvl", "dvl", "other", "other"]))) == 4

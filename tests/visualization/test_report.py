@@ -89,3 +89,39 @@ def test_figure_modules_import_matplotlib_only_when_drawing():
             "crowdplan.visualization.trajectories, crowdplan.visualization.curves, crowdplan.visualization.scenario; "
             "sys.exit('matplotlib' in sys.modules)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+def test_first_case_failing_is_animated_once(records):
+    import dataclasses
+
+    from crowdplan.types import Outcome
+    from crowdplan.visualization.report import _pick_animated
+
+    recs = [dataclasses.replace(records[0], outcome=Outcome.COLLISION), *records[1:]]
+    picks = _pick_animated(recs, 2)
+    assert [p.case.index for p in picks] == [0, 1]  # case 0 is also the first failure: the next case, not it again
+
+
+def test_report_says_how_many_test_cases_ran_and_animates_with_the_runs_actions(tmp_path, tiny_cfg, monkeypatch):
+    import dataclasses
+
+    from crowdplan.visualization import animation
+
+    cfg = dataclasses.replace(tiny_cfg, sim=dataclasses.replace(tiny_cfg.sim, kinematics="unicycle"))
+    root = make_repro(tmp_path / "repro", cfg)
+    seen = []
+    real = animation.save_animation
+    monkeypatch.setattr(animation, "save_animation", lambda rec, path, **kw: seen.append(kw["actions"]) or real(
+        rec, path, **kw))
+    html_path, md_path = write_report(root, tmp_path / "report.html", **FAST)
+    assert "Each policy ran the same 3 test cases." in html_path.read_text()
+    assert "Each policy ran the same 3 test cases." in md_path.read_text()
+    assert seen and all(a.relative and abs(a.headings[-1] - cfg.sim.max_turn_rad) < 1e-12 for a in seen)
+
+
+def test_report_refuses_an_unwritable_output_before_any_work(tmp_path, tiny_cfg):
+    root = make_repro(tmp_path / "repro", tiny_cfg)
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(CrowdplanError, match="is a file, not a folder"):
+        write_report(root, tmp_path / "afile" / "report.html", **FAST)
+    assert not (tmp_path / "afile" / "report_files").exists()

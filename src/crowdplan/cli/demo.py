@@ -63,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
         out / "trajectories.png",
         titles=[f"{n.upper()} - test case {a2[idx].case.index}" for n in ("orca", "dvl", "a2cmp")],
     )
-    anim = save_animation(a2[idx], out / "a2cmp.gif")
+    from crowdplan.envs.actions import ActionSet
+
+    anim = save_animation(a2[idx], out / "a2cmp.gif", actions=ActionSet(cfg.actions, cfg.sim))
     print(f"\nwrote {out / 'table3.md'}, {out / 'trajectories.png'}, {anim}  ({time.perf_counter() - t0:.0f} s)")
     return 0

@@ -62,6 +62,19 @@ def pick_overlay(record: EpisodeRecord, overlay: str | None, actions: ActionSet)
     return None
 
 
+def heading_edges(headings: np.ndarray) -> np.ndarray:
+    """Cell edges halfway between the action set's own headings.
+
+    Why not ``2 pi / n`` apart: a unicycle's headings are turns spread over +- max_turn
+    (6 degrees apart by default), so cells that wide were drawn about 11 degrees off.
+    """
+    h = np.asarray(headings, dtype=float)
+    if len(h) == 1:
+        return np.array([h[0] - np.pi, h[0] + np.pi])
+    mid = (h[:-1] + h[1:]) / 2
+    return np.concatenate([[h[0] - (h[1] - h[0]) / 2], mid, [h[-1] + (h[-1] - h[-2]) / 2]])
+
+
 def _ring_edges(values: np.ndarray) -> np.ndarray:
     """Cell edges centred on each speed (the first cell starts halfway to zero, leaving a disc for "stop")."""
     last = values[-1] + ((values[-1] - values[-2]) / 2 if len(values) > 1 else values[-1] / 2)
@@ -111,8 +124,7 @@ class _Frames:
     def _init_overlay(self, left: float) -> None:
         a = self.actions
         self.pax = self.fig.add_axes((left + 0.05, 0.2, 0.28, 0.58), projection="polar")
-        dth = 2 * np.pi / len(a.headings)
-        theta = np.concatenate([a.headings - dth / 2, [a.headings[-1] + dth / 2]])
+        theta = heading_edges(a.headings)
         r = _ring_edges(a.speed_fractions)
         shape = (len(a.speed_fractions), len(a.headings))
         self.mesh = self.pax.pcolormesh(theta, r, np.zeros(shape), cmap="viridis", shading="flat")

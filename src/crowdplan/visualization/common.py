@@ -27,6 +27,27 @@ def human_color(i: int) -> str:
     return _HUMAN_PALETTE[i % len(_HUMAN_PALETTE)]
 
 
+# Training runs: one colour per algorithm in every figure (the report's curves and figures/figure4_*.png
+# list the same runs in different orders, so a colour taken from the position would change between them).
+RUN_COLORS = {"dvl": "tab:blue", "a2cmp": "tab:orange", "a2cmp_noil": "tab:green", "sarl": "tab:purple",
+              "a2cmp_attention": "tab:brown"}
+_RUN_SPARE = ("tab:red", "tab:pink", "tab:gray", "tab:olive", "tab:cyan")
+
+
+def run_colors(labels: Sequence[str]) -> list[str]:
+    """Colour of each run: its algorithm's fixed colour; repeats and unknown labels take spare ones in turn."""
+    out: list[str] = []
+    spare = [c for c in (*_RUN_SPARE, *RUN_COLORS.values()) if c not in {RUN_COLORS.get(lab) for lab in labels}]
+    spare = spare or list(_RUN_SPARE)
+    for label in labels:
+        fixed = RUN_COLORS.get(label)
+        if fixed is not None and fixed not in out:
+            out.append(fixed)
+        else:
+            out.append(spare[sum(c in spare for c in out) % len(spare)])
+    return out
+
+
 def new_figure(width_in: float, height_in: float, dpi: int):
     """A pyplot-free Figure; saved at its own dpi it is exactly ``width_in*dpi x height_in*dpi`` pixels."""
     from matplotlib.figure import Figure

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from crowdplan.errors import CrowdplanError
-from crowdplan.visualization.common import new_figure, save_figure
+from crowdplan.visualization.common import new_figure, run_colors, save_figure
 
 
 def moving_average(x: np.ndarray, window: int) -> np.ndarray:
@@ -196,6 +196,7 @@ def training_curves_figure(run_dirs: Sequence[str | Path], *, window: int = 100,
         ``(figure, [CurveSummary per run])``.
     """
     runs = [load_run(d, None if labels is None else labels[i]) for i, d in enumerate(find_runs(run_dirs))]
+    colors = run_colors([r.label for r in runs])  # by algorithm, before labels gain their folder names
     seen: dict[str, int] = {}
     for r in runs:  # two runs of the same algorithm: tell them apart by folder
         seen[r.label] = seen.get(r.label, 0) + 1
@@ -209,7 +210,7 @@ def training_curves_figure(run_dirs: Sequence[str | Path], *, window: int = 100,
     averages = [moving_average(run.reward, window) for run in runs]
     level = shared_level([ma[-1] for ma in averages], [ma[0] for ma in averages]) if averages else None
     for k, run in enumerate(runs):
-        color = f"C{k % 10}"
+        color = colors[k]
         ma = averages[k]
         success = moving_average(run.outcome == "success", window)
         collision = moving_average(run.outcome == "collision", window)

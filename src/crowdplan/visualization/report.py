@@ -40,6 +40,7 @@ class ReportInputs:
     summaries: dict[str, dict]
     records: dict[str, list[EpisodeRecord]]
     notes: list[str] = field(default_factory=list)
+    record_cfgs: dict[str, Config] = field(default_factory=dict)  # the config saved with each records file
 
 
 def gather(root: str | Path, *, episodes: int = 4, progress: bool = True) -> ReportInputs:
@@ -63,9 +64,11 @@ def gather(root: str | Path, *, episodes: int = 4, progress: bool = True) -> Rep
     else:
         cfg, config_text = load_config(config_path), config_path.read_text()
     records: dict[str, list[EpisodeRecord]] = {}
+    record_cfgs: dict[str, Config] = {}
     for path in sorted([*root.glob("eval/records_*.npz"), *root.glob("records_*.npz")]):
         try:
-            records[path.stem.removeprefix("records_")] = load_records(path)[0]
+            name = path.stem.removeprefix("records_")
+            records[name], record_cfgs[name] = load_records(path)
         except CrowdplanError as err:
             notes.append(f"Skipped {path.name}: {err}")
     summaries: dict[str, dict] = {}
@@ -86,7 +89,7 @@ def gather(root: str | Path, *, episodes: int = 4, progress: bool = True) -> Rep
         records, fresh = _run_fallback(root, runs, cfg, episodes, notes, progress)
         for name, summary in fresh.items():
             summaries.setdefault(name, summary)
-    return ReportInputs(root, cfg, config_text, runs, summaries, records, notes)
+    return ReportInputs(root, cfg, config_text, runs, summaries, records, notes, record_cfgs)
 
 
 def _run_fallback(root: Path, runs: list[Path], cfg: Config, episodes: int, notes: list[str], progress: bool):
@@ -136,9 +139,20 @@ def _pick_animated(recs: list[EpisodeRecord], n: int) -> list[EpisodeRecord]:
     """The first case, then the first failure (more instructive than another success), then the next cases."""
     ordered = sorted(recs, key=lambda r: r.case.index)
     fails = [r for r in ordered if r.outcome is not Outcome.SUCCESS]
-    picks = ordered[:1] + fails[:1]
-    picks += [r for r in ordered if all(r is not p for p in picks)]
+    picks: list[EpisodeRecord] = []
+    for r in [*ordered[:1], *fails[:1], *ordered]:  # case 0 may itself be the first failure: never twice
+        if all(r.case != p.case for p in picks):
+            picks.append(r)
     return picks[:n]
+
+
+def _case_counts(summaries: dict[str, dict]) -> str:
+    """How many test cases each row of Table 3 ran (the rows' numbers only compare at equal counts)."""
+    counts = {name: s.get("episodes") for name, s in summaries.items()}
+    known = {c for c in counts.values() if isinstance(c, int)}
+    if len(known) == 1 and None not in counts.values():
+        return f"Each policy ran the same {known.pop()} test cases."
+    return "Test cases per policy: " + ", ".join(f"{n} {c if c is not None else 'unknown'}" for n, c in counts.items())
 
 
 _CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
@@ -208,6 +222,7 @@ def write_report(root: str | Path, out: str | Path, *, cases: int = 4, animation
     section("Table 3: test results beside the paper")
     if data.summaries:
         md = table3(data.summaries, markdown=True)
+        text(_case_counts(data.summaries))
         html_parts.append(_md_table_to_html(md))
         md_parts.append(md + "\n")
         text("Columns: success / collision / timeout rates, mean navigation time of successful episodes, "
@@ -249,10 +264,15 @@ def write_report(root: str | Path, out: str | Path, *, cases: int = 4, animation
         image("scenario.png", figure_png(fig), f"The scenario of test case {first.case.index} (paper Figures 1 and 3).")
 
     section("Animations")
+    from crowdplan.envs.actions import ActionSet
+
     for name, recs in data.records.items():
+        run_cfg = data.record_cfgs.get(name, data.cfg)
+        actions = ActionSet(run_cfg.actions, run_cfg.sim)  # the run's own headings (unicycle: turns of +-45 deg)
         for rec in _pick_animated(recs, animations):
             gif = save_animation(rec, assets / f"{name}_case{rec.case.index}.gif", dpi=int(dpi * 0.8),
-                                 max_frames=max_frames, progress=progress, title=f"{name}, test case {rec.case.index}")
+                                 max_frames=max_frames, progress=progress, title=f"{name}, test case {rec.case.index}",
+                                 actions=actions)
             image(gif.name, gif.read_bytes(), f"{name}, case {rec.case.index}: {rec.outcome.name.lower()} at "
                                               f"{rec.time_s:.2f} s.")
 
