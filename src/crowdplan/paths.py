@@ -58,11 +58,11 @@ def check_output_file(path: str | os.PathLike, what: str = "output file", suffix
     allowed = tuple(suffixes)
     if not str(path).strip():
         raise OutputPathError(f"{what}: the path is empty; give a file name")
+    if p.is_dir():
+        raise OutputPathError(f"{what} {str(p)!r} is a folder; give a file name inside it")
     if allowed and p.suffix.lower() not in allowed:
         shown = repr(p.suffix) if p.suffix else "no extension"
         raise OutputPathError(f"{what} {str(p)!r} has {shown}; use one of {', '.join(allowed)}")
-    if p.is_dir():
-        raise OutputPathError(f"{what} {str(p)!r} is a folder; give a file name inside it")
     if p.exists():
         try:  # append mode writes nothing: it only proves the file may be replaced
             with open(p, "ab"):

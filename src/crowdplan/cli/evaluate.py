@@ -39,7 +39,7 @@ def check_outputs(args: argparse.Namespace) -> None:
     if args.csv:
         check_output_file(args.csv, "--csv file")
     if args.records:
-        check_output_file(args.records, "--records file", (".npz",))
+        check_output_file(args.records, "--records file")
 
 
 def run(args: argparse.Namespace) -> int:

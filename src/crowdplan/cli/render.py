@@ -110,7 +110,7 @@ def check_outputs(args: argparse.Namespace) -> None:
     if args.animate:
         check_output_file(args.animate, "--animate file", ANIMATION_SUFFIXES)
     if args.save_records:
-        check_output_file(args.save_records, "--save-records file", (".npz",))
+        check_output_file(args.save_records, "--save-records file")
 
 
 def run(args: argparse.Namespace) -> int:
