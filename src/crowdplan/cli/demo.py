@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from pathlib import Path
 
 from crowdplan.cli.common import add_config_args, config_from_args, non_negative_int, positive_int
 
@@ -24,6 +23,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from crowdplan.evaluation.runner import evaluate
     from crowdplan.evaluation.table import table3
+    from crowdplan.paths import check_output_dir
     from crowdplan.policies.registry import make_policy
     from crowdplan.records import save_records
     from crowdplan.types import Outcome
@@ -31,8 +31,8 @@ def run(args: argparse.Namespace) -> int:
     from crowdplan.visualization.trajectories import trajectory_grid
 
     t0 = time.perf_counter()
+    out = check_output_dir(args.out, "--out folder")
     cfg = config_from_args(args)
-    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     summaries, records = {}, {}
     for name in ("orca", "straight", "dvl", "a2cmp"):

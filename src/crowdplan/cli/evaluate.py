@@ -53,12 +53,7 @@ def run(args: argparse.Namespace) -> int:
     if args.nearest_n and hasattr(policy, "crowd"):
         policy.crowd = "nearest"
     result = evaluate(cfg, policy, args.episodes, args.phase, batch_size=args.batch, progress=not args.json)
-    if args.csv:
-        write_episode_csv(result, cfg, args.csv)
-    if args.records:
-        from crowdplan.records import save_records
-
-        save_records(result.records, Path(args.records), cfg)
+    # The summary is printed before any file is written: should a disk fill meanwhile, the results are still shown.
     if args.json:
         print(json.dumps(strict_json({"policy": args.policy, **result.summary}), indent=2, allow_nan=False))
     else:
@@ -69,4 +64,10 @@ def run(args: argparse.Namespace) -> int:
             f"mean min separation {s['mean_min_separation_m']:.3f} m  mean return {s['mean_return']:.3f}  "
             f"path length {s['path_length_m']:.2f} m  ({s['episodes']} {s['phase']} cases)"
         )
+    if args.csv:
+        write_episode_csv(result, cfg, args.csv)
+    if args.records:
+        from crowdplan.records import save_records
+
+        save_records(result.records, Path(args.records), cfg)
     return 0
