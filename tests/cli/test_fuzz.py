@@ -88,7 +88,9 @@ VALUES = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True).map(repr),
     st.text(alphabet=st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"), max_size=8),
 )
-SMALL = st.sampled_from(["0", "-1", "1", "2", "3", "nan", "inf", "abc", "", "1e3", "100000", "99999999999999999999"])
+BAD_COUNT = st.sampled_from(["0", "-1", "nan", "inf", "abc", "", "1e3", "100000", "99999999999999999999"])
+SMALL = st.one_of(st.sampled_from(["1", "2", "3"]), BAD_COUNT)  # half of them valid, so later stages run too
+DPI = st.sampled_from(["10", "20", "0", "-1", "nan", "abc", "100000"])
 PATHS = st.sampled_from(
     [
         "missing.csv",
@@ -160,7 +162,7 @@ COMMANDS = {
         _flag("--animate", PATHS),
         _flag("--overlay", st.sampled_from(["auto", "none", "action_values", "action_probs", "heat"])),
         _flag("--label-every", SMALL),
-        _flag("--dpi", st.sampled_from(["0", "-1", "10", "nan", "abc", "100000"])),
+        _flag("--dpi", DPI),
         _flag("--fps", SMALL),
         _flag("--stride", SMALL),
         _switch("--sample"),
@@ -168,23 +170,28 @@ COMMANDS = {
         *CONFIG_FLAGS,
     ],
     "plot": [
-        PATHS.map(lambda p: [p]),
         _flag("--out", PATHS),
         _flag("--window", SMALL),
-        _flag("--tolerance", SMALL),
+        _flag("--tolerance", st.one_of(st.sampled_from(["0.1", "0.5", "1"]), SMALL)),
         _flag("--labels", VALUES),
-        _flag("--dpi", st.sampled_from(["0", "10", "nan", "100000"])),
+        _flag("--dpi", DPI),
     ],
-    "report": [  # never a real run folder here: drawing a whole report is tested elsewhere
-        st.sampled_from(["missing", "afile", "adir", "binary.bin", ""]).map(lambda p: [p]),
+    "report": [
         _flag("--out", PATHS),
         _flag("--cases", SMALL),
         _flag("--animations", SMALL),
         _flag("--window", SMALL),
         _flag("--episodes", SMALL),
-        _flag("--dpi", SMALL),
+        _flag("--dpi", DPI),
         _flag("--max-frames", SMALL),
     ],
+}
+
+
+POSITIONALS = {
+    "plot": st.lists(PATHS, min_size=1, max_size=2),
+    # never a real run folder for report: drawing a whole report is tested elsewhere
+    "report": st.sampled_from(["missing", "afile", "adir", "binary.bin", ""]).map(lambda p: [p]),
 }
 
 
@@ -192,10 +199,10 @@ COMMANDS = {
 def argv(draw) -> list[str]:
     command = draw(st.sampled_from(sorted(COMMANDS)))
     flags = draw(st.lists(st.one_of(COMMANDS[command]), max_size=6))
-    out = [command]
+    out = [command, *draw(POSITIONALS.get(command, st.just([])))]
     for f in flags:
         out += f
-    if draw(st.booleans()):
+    if draw(st.integers(0, 9)) == 0:  # now and then a stray token
         out.append(draw(st.sampled_from(["--help", "--nope", "-x", "--", "--episodes"])))
     return out
 
