@@ -51,8 +51,8 @@ def positive_float(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text[:40]!r}") from None
-    if not (math.isfinite(value) and 0 < value <= 1e6):
-        raise argparse.ArgumentTypeError(f"expected a positive finite number, got {text[:40]!r}")
+    if not (math.isfinite(value) and 0 < value <= MAX_COUNT):
+        raise argparse.ArgumentTypeError(f"expected a positive finite number up to {MAX_COUNT}, got {text[:40]!r}")
     return value
 
 

@@ -19,6 +19,7 @@ uses lies well inside them.
 from __future__ import annotations
 
 import math
+from dataclasses import fields, is_dataclass
 from typing import Any
 
 from crowdplan.errors import CrowdplanError
@@ -123,8 +124,6 @@ def check_number(key: str, value: Any) -> None:
 
 def check_section(section: Any, name: str) -> None:
     """Check every number of a config section (tuples item by item) with :func:`check_number`."""
-    from dataclasses import fields, is_dataclass
-
     for f in fields(section):
         value = getattr(section, f.name)
         key = f"{name}.{f.name}" if name else f.name

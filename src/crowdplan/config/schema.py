@@ -7,7 +7,7 @@ object that exists is a valid one.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, is_dataclass
 
 # ConfigValueError lives beside the bounds it reports; imported from here as before.
 from crowdplan.config.limits import ConfigValueError, check_relations, check_section, check_sim
@@ -299,7 +299,7 @@ class Config:
         check_section(self, "")
         for f in fields(self):
             section = getattr(self, f.name)
-            if f.name != "sim" and hasattr(section, "__dataclass_fields__"):
+            if f.name != "sim" and is_dataclass(section):  # sim checks itself (check_sim)
                 check_section(section, f.name)
         check_relations(self)
 
