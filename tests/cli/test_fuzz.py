@@ -290,7 +290,12 @@ def check_cli(args: list[str], template: Path) -> None:
         assert sum(line.startswith("crowdplan: error: ") for line in lines) == 1, (args, text[-500:])
 
 
-FUZZ_SETTINGS = {"deadline": None, "suppress_health_check": [HealthCheck.too_slow, HealthCheck.data_too_large]}
+# No example database: nothing is written into the checkout; a failure prints its example instead.
+FUZZ_SETTINGS = {
+    "deadline": None,
+    "database": None,
+    "suppress_health_check": [HealthCheck.too_slow, HealthCheck.data_too_large],
+}
 
 
 @settings(max_examples=CI_EXAMPLES, **FUZZ_SETTINGS)
@@ -354,7 +359,7 @@ def check_loader(load) -> None:
         config_from_dict(dataclasses.asdict(cfg))  # what loaded also reloads
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300, deadline=None, database=None)
 @given(doc=toml_documents(), overrides=st.lists(st.tuples(st.sampled_from(KEYS), VALUES).map("=".join), max_size=4))
 def test_config_loader_fuzz(doc, overrides):
     with tempfile.TemporaryDirectory() as tmp:
@@ -363,7 +368,7 @@ def test_config_loader_fuzz(doc, overrides):
         check_loader(lambda: load_config(path, overrides))
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100, deadline=None, database=None)
 @given(payload=st.binary(max_size=200))
 def test_config_loader_fuzz_bytes(payload):
     with tempfile.TemporaryDirectory() as tmp:
