@@ -49,9 +49,8 @@ def run(args: argparse.Namespace) -> int:
 
     check_outputs(args)
     cfg = config_from_args(args)
-    policy = make_policy(args.policy, cfg, args.model, mode="sample" if args.sample else "greedy")
-    if args.nearest_n and hasattr(policy, "crowd"):
-        policy.crowd = "nearest"
+    crowd = "nearest" if args.nearest_n else "exact"
+    policy = make_policy(args.policy, cfg, args.model, mode="sample" if args.sample else "greedy", crowd=crowd)
     result = evaluate(cfg, policy, args.episodes, args.phase, batch_size=args.batch, progress=not args.json)
     # The summary is printed before any file is written: should a disk fill meanwhile, the results are still shown.
     if args.json:

@@ -35,14 +35,12 @@ def run(args: argparse.Namespace) -> int:
     else:
         if not args.name:
             raise CrowdplanError("--run needs --name (the shipped model's name, e.g. a2cmp_attention)")
-        import tomllib
-
-        from crowdplan.config.loader import config_from_dict
+        from crowdplan.config.legacy import config_from_stored_toml
         from crowdplan.evaluation.runner import evaluate
-        from crowdplan.training.checkpoint import load_policy
+        from crowdplan.policies.loading import load_policy
 
         policy = load_policy("a2cmp" if args.name.startswith("a2cmp") else "dvl", args.run)
-        cfg = config_from_dict(tomllib.loads(policy.checkpoint_meta["config_toml"]))
+        cfg = config_from_stored_toml(policy.checkpoint_meta["config_toml"])
         summary = evaluate(cfg, policy, args.episodes, "test", progress=False).summary
         paths = [ship_run(args.run, args.name, dest, test_summary=summary)]
     for path in paths:

@@ -104,7 +104,10 @@ def _build(cls: type, data: dict[str, Any], prefix: str) -> Any:
     for key, value in data.items():
         full = f"{prefix}{key}"
         if key not in known:
-            raise ConfigError(f"unknown config key {full!r}{_suggest(key, known)}")
+            from crowdplan.config.legacy import removed_key_hint  # old keys name their replacement
+
+            hint = removed_key_hint(full)
+            raise ConfigError(f"unknown config key {full!r}" + (f": {hint}" if hint else _suggest(key, known)))
         annotation = hints[key]
         if dataclasses.is_dataclass(annotation):
             if not isinstance(value, dict):

@@ -138,8 +138,7 @@ class DVLConfig:
     il_safety_space_m: float = 0.15  # ORCA demonstrator's safety space
     rl_episodes: int = 10000
     rl_lr: float = 0.001
-    rl_optimizer: str = "sgd"  # sgd (momentum, CrowdNav's) | adam; the paper gives only the rate
-    momentum: float = 0.9
+    momentum: float = 0.9  # SGD momentum (CrowdNav's); the paper gives only the rate
     batch_size: int = 100
     batches_per_episode: int = 100
     memory_capacity: int = 100000
@@ -147,16 +146,12 @@ class DVLConfig:
     epsilon_start: float = 0.5
     epsilon_end: float = 0.1
     epsilon_decay_episodes: int = 4000
-    store_exploratory: bool = True  # false: keep only greedy steps in E, so V is the greedy policy's value
-    exploratory_target: str = "observed"  # observed (Alg. 1) | greedy | truncated | drop; see training/dvl.py
     validation_every: int = 1000
     validation_cases: int = 100
     checkpoint_every: int = 500
-    parallel_episodes: int = 1  # episodes collected at once between updates
-    mirror_decide: bool = True  # the validated, kept and evaluated policy uses (V(s) + V(mirror s)) / 2
-    mirror_average: bool = True  # that mean also when acting in training and in the TD targets (~5% slower)
-    mirror_augment: bool = True  # mirror each TD minibatch row with probability 1/2 (the scene's symmetry)
-    weight_average_episodes: int = 0  # H > 0: validate, keep and ship an average of the weights over ~H episodes
+    # V(s) averaged with V(mirror s): off | decide (validated, kept and evaluated decisions) |
+    # train (also acting in training and TD targets, plus mirrored minibatch rows)
+    mirror: str = "train"
 
     def __post_init__(self) -> None:
         _check(
@@ -171,27 +166,29 @@ class DVLConfig:
             "target_update_episodes",
             "validation_every",
             "checkpoint_every",
-            "parallel_episodes",
         ):
             _check(getattr(self, key) >= 1, f"dvl.{key}", "must be at least 1")
-        _check(self.weight_average_episodes >= 0, "dvl.weight_average_episodes", "must be non-negative (0 is off)")
         for key in ("il_episodes", "rl_episodes", "batches_per_episode", "validation_cases", "epsilon_decay_episodes"):
             _check(getattr(self, key) >= 0, f"dvl.{key}", "must be non-negative")
         _check(
             0 <= self.epsilon_end <= 1 and 0 <= self.epsilon_start <= 1, "dvl.epsilon_start", "epsilons lie in [0, 1]"
         )
         _check(self.il_lr > 0 and self.rl_lr > 0, "dvl.rl_lr", "learning rates must be positive")
-        _choice(self.rl_optimizer, "dvl.rl_optimizer", ("sgd", "adam"))
         _choice(self.action_frame, "dvl.action_frame", ("world", "goal"))
         _choice(self.value_net, "dvl.value_net", ("mlp", "attention"))
         _choice(self.slot_order, "dvl.slot_order", ("decision", "candidate"))
         _check(self.ensemble >= 1, "dvl.ensemble", "must be at least 1")
-        _choice(self.exploratory_target, "dvl.exploratory_target", ("observed", "greedy", "truncated", "drop"))
+        _choice(self.mirror, "dvl.mirror", ("off", "decide", "train"))
 
     @property
     def mirrored_decisions(self) -> bool:
-        """Whether the validated, kept and evaluated policy mirror-averages V (training may too)."""
-        return self.mirror_decide or self.mirror_average
+        """Whether the validated, kept and evaluated policy mirror-averages V."""
+        return self.mirror != "off"
+
+    @property
+    def mirrored_training(self) -> bool:
+        """Whether acting in training, the TD targets and the minibatch rows use the mirror too."""
+        return self.mirror == "train"
 
 
 @dataclass(frozen=True)
@@ -201,12 +198,8 @@ class A2CMPConfig:
     hidden_sizes: tuple[int, int] = (128, 256)  # Table 1: Linear 1 and Linear 2 outputs
     il_episodes: int = 3000  # |D|, demonstrations by the trained DVL
     il_epochs: int = 50
-    il_lr: float = 0.01
+    il_lr: float = 0.01  # imitation: SGD with momentum 0.9, like CrowdNav's
     il_regret_coef: float = 200.0  # k: adds k E_pi[max Q - Q(a)] of the DVL teacher to imitation; 0: labels only
-    il_optimizer: str = "sgd"  # sgd (momentum 0.9) | adam, for imitation; the paper gives only the rate
-    dagger_rounds: int = 0  # after imitation: rounds of DAgger (actor's own states relabelled by the teacher)
-    dagger_episodes: int = 500  # actor episodes per DAgger round
-    dagger_epochs: int = 10  # epochs over the aggregated data after each round
     imitation: bool = True  # False gives the ablation "A2CMP without IL"
     init_from: str = ""  # warm start: RL begins from this A2CMP run/checkpoint's weights, no demonstrations
     rl_episodes: int = 10000  # M
@@ -236,7 +229,6 @@ class A2CMPConfig:
             "needs two positive sizes",
         )
         _choice(self.frame, "a2cmp.frame", ("robot_centric", "world"))
-        _choice(self.il_optimizer, "a2cmp.il_optimizer", ("adam", "sgd"))
         _choice(self.rl_optimizer, "a2cmp.rl_optimizer", ("adam", "sgd"))
         _choice(self.policy_loss, "a2cmp.policy_loss", ("ratio", "log"))
         _choice(self.update_per, "a2cmp.update_per", ("minibatch", "experience"))
@@ -258,9 +250,8 @@ class A2CMPConfig:
             "checkpoint_every",
         ):
             _check(getattr(self, key) >= 1, f"a2cmp.{key}", "must be at least 1")
-        for key in ("il_episodes", "rl_episodes", "minibatches_per_episode", "validation_cases", "dagger_rounds"):
+        for key in ("il_episodes", "rl_episodes", "minibatches_per_episode", "validation_cases"):
             _check(getattr(self, key) >= 0, f"a2cmp.{key}", "must be non-negative")
-        _check(self.dagger_episodes >= 1 and self.dagger_epochs >= 1, "a2cmp.dagger_episodes", "must be at least 1")
         _check(self.lr > 0 and self.il_lr > 0, "a2cmp.lr", "learning rates must be positive")
         _check(
             self.entropy_coef >= 0 and self.critic_coef >= 0, "a2cmp.entropy_coef", "coefficients must be non-negative"

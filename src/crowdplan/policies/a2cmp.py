@@ -38,23 +38,32 @@ def _softmax(logits: np.ndarray) -> np.ndarray:
 class A2CMPPolicy:
     """Acts greedily (evaluation, the paper's protocol) or by sampling from pi (training)."""
 
-    name = "a2cmp"
-
     def __init__(
-        self, net: ActorCritic, actions: ActionSet, frame: str = "robot_centric", mode: str = "greedy"
+        self,
+        net: ActorCritic,
+        actions: ActionSet,
+        frame: str = "robot_centric",
+        mode: str = "greedy",
+        name: str = "a2cmp",
+        crowd: str = "exact",
+        checkpoint_meta: dict | None = None,
     ) -> None:
         if mode not in ("greedy", "sample"):
             raise ValueError(f"mode must be 'greedy' or 'sample', got {mode!r}")
+        if crowd not in ("exact", "nearest"):
+            raise ValueError(f"crowd must be 'exact' or 'nearest', got {crowd!r}")
+        self.name = name
+        self.checkpoint_meta = checkpoint_meta  # the checkpoint's metadata when loaded from one
         self.net = net
         self.actions = actions
         self.frame = frame
         self.mode = mode
         # Attention trunks read any crowd size; Table 1's MLP reads exactly the one it was trained on.
-        self.n_humans = None if getattr(net, "crowd_size_free", False) else (net.input_dim - T.ROBOT_DIM) // T.HUMAN_DIM
+        self.n_humans = None if net.crowd_size_free else (net.input_dim - T.ROBOT_DIM) // T.HUMAN_DIM
         self._frozen: list[np.ndarray] | None = None
         self._frozen_fn = None  # numpy forward of a frozen attention trunk
         self._last_attention: np.ndarray | None = None
-        self.crowd = "exact"  # "nearest": a fixed-input network reads the nearest n_humans of a larger crowd
+        self.crowd = crowd  # "nearest": a fixed-input network reads the nearest n_humans of a larger crowd
 
     def freeze(self) -> A2CMPPolicy:
         """Act from a numpy copy of the weights (for trained models that no longer change).
@@ -65,7 +74,7 @@ class A2CMPPolicy:
         """
         n = self.net
         if not isinstance(n, ActorCritic):
-            self._frozen_fn = n.numpy_forward() if hasattr(n, "numpy_forward") else None
+            self._frozen_fn = n.numpy_forward()
             return self
         self._frozen = [
             p.detach().numpy().astype(np.float32).T.copy() if p.dim() == 2 else p.detach().numpy().astype(np.float32)
@@ -106,7 +115,7 @@ class A2CMPPolicy:
 
     def attention(self, obs: Observation) -> np.ndarray | None:
         """The last forward pass's attention weights (B, N) in the observation's human order."""
-        alpha = self._last_attention if self._frozen_fn is not None else getattr(self.net, "last_attention", None)
+        alpha = self._last_attention if self._frozen_fn is not None else self.net.last_attention
         if alpha is None or alpha.shape != obs.humans.shape[:2]:
             return None
         alpha = alpha.numpy() if isinstance(alpha, torch.Tensor) else alpha

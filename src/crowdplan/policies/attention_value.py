@@ -51,7 +51,6 @@ class AttentionValue(NumpyRegressor):
         self.hidden_sizes = tuple(value_sizes)
         self.last_attention: np.ndarray | None = None
         self._momentum = None
-        self._adam = None
 
     def architecture(self) -> dict:
         """What a checkpoint needs to rebuild the network."""

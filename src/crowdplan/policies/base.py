@@ -1,4 +1,4 @@
-"""The small protocol every robot policy follows."""
+"""The small protocols of policies and their networks: what callers may rely on, without probing."""
 
 from __future__ import annotations
 
@@ -75,3 +75,60 @@ class Policy(Protocol):
     name: str
 
     def act(self, obs: Observation, rng: np.random.Generator) -> PolicyOutput: ...
+
+
+@runtime_checkable
+class ActionValuePolicy(Policy, Protocol):
+    """A value-based policy (DVL): scores every discrete action, in an action frame it can change.
+
+    A2CMP's imitation needs both: the teacher acts over the actor's labels (``in_frame``)
+    and its action values weight the regret term.
+    """
+
+    def action_values(self, obs: Observation) -> np.ndarray:
+        """R(s, a) + gamma V(s'_a) for every action: (B, K)."""
+        ...
+
+    def in_frame(self, action_frame: str) -> ActionValuePolicy:
+        """The same policy with its headings laid out from ``world`` or the ``goal`` direction."""
+        ...
+
+
+class ValueNet(Protocol):
+    """DVL's state-value network V(s) (numpy, hand-written gradients): MLP, ensemble or SARL's attention.
+
+    Attributes:
+        input_dim: value features it reads, or None when it reads any crowd size.
+        hidden_sizes: the value MLP's hidden layers.
+        crowd_size_free: True when one set of weights serves any number of humans.
+        members: K networks averaged (an ensemble); 1 otherwise.
+    """
+
+    input_dim: int | None
+    hidden_sizes: tuple[int, ...]
+    crowd_size_free: bool
+    members: int
+
+    def __call__(self, x: np.ndarray) -> np.ndarray: ...
+
+    def member_values(self, x: np.ndarray) -> np.ndarray:
+        """Each member's value (K, ...); member k reads row k of per-member inputs (K, B, d)."""
+        ...
+
+    def architecture(self) -> dict | None:
+        """What a checkpoint needs beyond ``hidden_sizes`` to rebuild the network (None: nothing)."""
+        ...
+
+    def sgd_mse_step(self, x: np.ndarray, target: np.ndarray, lr: float, momentum: float) -> float: ...
+
+    def parameters(self) -> list[np.ndarray]: ...
+
+    def state_dict(self) -> dict[str, np.ndarray]: ...
+
+    def load_state_dict(self, state: dict[str, np.ndarray], optimizer: dict[str, np.ndarray] | None = None) -> None: ...
+
+    def optimizer_state(self) -> dict[str, np.ndarray]: ...
+
+    def reset_optimizer(self) -> None: ...
+
+    def copy_from(self, other: ValueNet) -> None: ...

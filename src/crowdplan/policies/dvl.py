@@ -17,7 +17,7 @@ from crowdplan import types as T
 from crowdplan.config import RewardConfig, SimConfig
 from crowdplan.envs.actions import ActionSet
 from crowdplan.envs.rewards import reward_terms, step_discount, total_reward
-from crowdplan.policies.base import Observation, PolicyOutput, check_crowd_size
+from crowdplan.policies.base import Observation, PolicyOutput, ValueNet, check_crowd_size
 from crowdplan.policies.features import (
     HUMAN_FEATURES,
     SELF_FEATURES,
@@ -26,7 +26,6 @@ from crowdplan.policies.features import (
     nearest_first,
     value_features,
 )
-from crowdplan.policies.mlp import MLP
 from crowdplan.sim.geometry import min_separation, rotate_vectors
 
 
@@ -96,11 +95,9 @@ class DVLPolicy:
     actor imitates (docs/paper-choices.md).
     """
 
-    name = "dvl"
-
     def __init__(
         self,
-        value_net: MLP,
+        value_net: ValueNet,
         actions: ActionSet,
         reward_cfg: RewardConfig,
         sim_cfg: SimConfig,
@@ -108,11 +105,18 @@ class DVLPolicy:
         action_frame: str = "world",
         slot_order: str = "decision",
         mirror: bool = False,
+        name: str = "dvl",
+        crowd: str = "exact",
+        checkpoint_meta: dict | None = None,
     ) -> None:
         if action_frame not in ("world", "goal"):
             raise ValueError(f"action_frame must be 'world' or 'goal', got {action_frame!r}")
         if slot_order not in ("decision", "candidate"):
             raise ValueError(f"slot_order must be 'decision' or 'candidate', got {slot_order!r}")
+        if crowd not in ("exact", "nearest"):
+            raise ValueError(f"crowd must be 'exact' or 'nearest', got {crowd!r}")
+        self.name = name
+        self.checkpoint_meta = checkpoint_meta  # the checkpoint's metadata when loaded from one
         self.slot_order = slot_order
         self.mirror = mirror
         self.value_net = value_net
@@ -121,11 +125,11 @@ class DVLPolicy:
         self.discomfort_dist_m = sim_cfg.discomfort_dist_m
         self.heading = heading
         self.action_frame = action_frame
-        self.crowd_size_free = getattr(value_net, "crowd_size_free", False)  # SARL's attention value
+        self.crowd_size_free = value_net.crowd_size_free  # SARL's attention value
         n_in = None if self.crowd_size_free else value_net.input_dim
         self.n_humans = None if n_in is None else (n_in - len(SELF_FEATURES)) // len(HUMAN_FEATURES)
         # "nearest": in a larger crowd the value reads the nearest n_humans; R still checks everyone.
-        self.crowd = "exact"
+        self.crowd = crowd
 
     def in_frame(self, action_frame: str) -> DVLPolicy:
         """The same value network acting over actions laid out in another frame."""

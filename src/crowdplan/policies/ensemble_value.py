@@ -33,7 +33,6 @@ class EnsembleMLP(MLP):
         self.weights = [np.stack([w[i] for w, _ in inits]) for i in range(n_layers)]
         self.biases = [np.stack([b[i] for _, b in inits]) for i in range(n_layers)]
         self._momentum = None
-        self._adam = None
 
     # Members run one after another as plain 2-D matrix products: numpy's stacked (K, M, d)
     # matmul with a transposed operand was about 1.3-1.7x slower here at these sizes.

@@ -4,8 +4,7 @@ DVL makes about a million tiny SGD steps (10000 episodes x 100 minibatches of
 100). At that size PyTorch spends most of its time in dispatch and autograd
 bookkeeping (about 1 ms a step here); the same maths in numpy takes a fraction
 of that, which is what lets the full DVL training finish in minutes. The
-update rules are exactly torch.optim.SGD's (momentum, no dampening) and
-torch.optim.Adam's.
+update rule is exactly torch.optim.SGD's (momentum, no dampening).
 """
 
 from __future__ import annotations
@@ -60,14 +59,27 @@ def init_dense(sizes: list[int], rng: np.random.Generator) -> tuple[list[np.ndar
 
 
 class NumpyRegressor:
-    """Scalar regression network with hand-written gradients and torch-identical SGD and Adam.
+    """Scalar regression network with hand-written gradients and torch-identical SGD with momentum.
 
     Subclasses provide :meth:`parameters` (a fixed order), :meth:`_mse_grads`
     (loss and gradients in that order), :meth:`state_dict` and ``_load_params``.
     """
 
     _momentum: list[np.ndarray] | None = None
-    _adam: tuple[list[np.ndarray], list[np.ndarray], int] | None = None  # first, second moments, steps
+    members = 1  # an ensemble (policies/ensemble_value.py) overrides it
+    crowd_size_free = False
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def member_values(self, x: np.ndarray) -> np.ndarray:
+        """One network: its values with a leading member axis of 1."""
+        x = np.asarray(x, dtype=np.float32)
+        return self(x[0] if x.ndim == 3 and x.shape[0] == 1 else x)[None]
+
+    def architecture(self) -> dict | None:
+        """Nothing beyond ``hidden_sizes`` is needed to rebuild a plain MLP."""
+        return None
 
     def parameters(self) -> list[np.ndarray]:
         raise NotImplementedError
@@ -94,49 +106,18 @@ class NumpyRegressor:
             p -= lr * buf
         return loss
 
-    def adam_mse_step(
-        self, x: np.ndarray, target: np.ndarray, lr: float, betas: tuple[float, float] = (0.9, 0.999), eps: float = 1e-8
-    ) -> float:
-        """One Adam step on mean squared error (torch.optim.Adam's rule); returns the loss before the step."""
-        loss, flat = self._mse_grads(x, target)
-        b1, b2 = betas
-        if self._adam is None:
-            self._adam = ([np.zeros_like(g) for g in flat], [np.zeros_like(g) for g in flat], 0)
-        m, v, t = self._adam
-        t += 1
-        self._adam = (m, v, t)
-        c1, c2 = 1.0 - b1**t, 1.0 - b2**t
-        for p, mi, vi, g in zip(self.parameters(), m, v, flat, strict=True):
-            mi *= b1
-            mi += (1.0 - b1) * g
-            vi *= b2
-            vi += (1.0 - b2) * g * g
-            p -= (lr / c1) * mi / (np.sqrt(vi / c2) + eps)
-        return loss
-
     def reset_optimizer(self) -> None:
         self._momentum = None
-        self._adam = None
 
     def optimizer_state(self) -> dict[str, np.ndarray]:
-        out = {} if self._momentum is None else {f"momentum{i}": m for i, m in enumerate(self._momentum)}
-        if self._adam is not None:
-            m, v, t = self._adam
-            out.update({f"adam_m{i}": a for i, a in enumerate(m)})
-            out.update({f"adam_v{i}": a for i, a in enumerate(v)})
-            out["adam_step"] = np.array([t], dtype=np.int64)
-        return out
+        return {} if self._momentum is None else {f"momentum{i}": m for i, m in enumerate(self._momentum)}
 
     def load_state_dict(self, state: dict[str, np.ndarray], optimizer: dict[str, np.ndarray] | None = None) -> None:
         self._load_params(state)
         if optimizer:
-            def group(prefix: str) -> list[np.ndarray]:
-                count = sum(1 for k in optimizer if k.startswith(prefix) and k[len(prefix) :].isdigit())
-                return [np.asarray(optimizer[f"{prefix}{i}"], dtype=np.float32).copy() for i in range(count)]
-
-            self._momentum = group("momentum") or None
-            if "adam_step" in optimizer:
-                self._adam = (group("adam_m"), group("adam_v"), int(np.asarray(optimizer["adam_step"]).reshape(-1)[0]))
+            count = sum(1 for k in optimizer if k.startswith("momentum") and k[len("momentum") :].isdigit())
+            buffers = [np.asarray(optimizer[f"momentum{i}"], dtype=np.float32).copy() for i in range(count)]
+            self._momentum = buffers or None
 
     def copy_from(self, other: NumpyRegressor) -> None:
         """Copy another network's weights (not its optimiser state): the target-network sync."""
@@ -147,14 +128,11 @@ class NumpyRegressor:
 class MLP(NumpyRegressor):
     """ReLU MLP with a scalar output: V(s) for inputs of shape (..., input_dim)."""
 
-    crowd_size_free = False
-
     def __init__(self, input_dim: int, hidden_sizes: tuple[int, ...], rng: np.random.Generator) -> None:
         self.input_dim = input_dim
         self.hidden_sizes = tuple(hidden_sizes)
         self.weights, self.biases = init_dense([input_dim, *hidden_sizes, 1], rng)
         self._momentum = None
-        self._adam = None
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         h = np.asarray(x, dtype=np.float32)

@@ -13,6 +13,9 @@ class ActorCritic(nn.Module):
     the callers (``log_softmax`` in the losses, ``softmax`` when acting).
     """
 
+    crowd_size_free = False  # reads exactly the crowd size it was trained on
+    last_attention = None  # no attention weights (the attention trunk keeps its last ones)
+
     def __init__(self, input_dim: int, n_actions: int = 81, hidden_sizes: tuple[int, int] = (128, 256)) -> None:
         super().__init__()
         h1, h2 = hidden_sizes

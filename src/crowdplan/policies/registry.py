@@ -10,7 +10,14 @@ from crowdplan.errors import CrowdplanError
 POLICY_NAMES = ("orca", "dvl", "sarl", "a2cmp", "a2cmp_attention", "straight")
 
 
-def make_policy(name: str, cfg: Config, model: str | Path | None = None, mode: str = "greedy"):
+def make_policy(
+    name: str,
+    cfg: Config,
+    model: str | Path | None = None,
+    mode: str = "greedy",
+    label: str | None = None,
+    crowd: str = "exact",
+):
     """A ready-to-act policy.
 
     Args:
@@ -18,6 +25,8 @@ def make_policy(name: str, cfg: Config, model: str | Path | None = None, mode: s
         cfg: configuration (ORCA settings for ``orca``; network settings come from the checkpoint).
         model: run folder or checkpoint file; the shipped weights when None.
         mode: ``greedy`` or ``sample`` (A2CMP only).
+        label: the learned policy's name in results (``name`` by default).
+        crowd: ``nearest`` lets a fixed-input DVL or A2CMP read the nearest humans of a larger crowd.
     """
     if name == "orca":
         from crowdplan.policies.orca import OrcaPolicy
@@ -28,13 +37,13 @@ def make_policy(name: str, cfg: Config, model: str | Path | None = None, mode: s
 
         return StraightLinePolicy()
     if name in ("dvl", "sarl", "a2cmp", "a2cmp_attention"):
-        from crowdplan.training.checkpoint import load_policy
+        from crowdplan.policies.loading import load_policy
 
         kind = "dvl" if name in ("dvl", "sarl") else "a2cmp"
-        policy = load_policy(kind, model if model is not None else shipped_weights(name, cfg), mode=mode)
+        where = model if model is not None else shipped_weights(name, cfg)
+        policy = load_policy(kind, where, mode=mode, name=label or name, crowd=crowd)
         if name == "sarl" and not policy.crowd_size_free:
             raise CrowdplanError(f"model {str(model)!r} is a DVL with an MLP value; use --policy dvl for it")
-        policy.name = name
         return _check_kinematics(policy, cfg, model)
     raise CrowdplanError(f"unknown policy {name!r}; choose one of {', '.join(POLICY_NAMES)}")
 

@@ -23,7 +23,7 @@ from crowdplan.config import Config
 from crowdplan.config.loader import to_toml
 from crowdplan.envs.actions import ActionSet
 from crowdplan.policies.a2cmp import A2CMPPolicy
-from crowdplan.policies.base import Policy
+from crowdplan.policies.base import ActionValuePolicy, Policy
 from crowdplan.policies.features import joint_state
 from crowdplan.policies.networks import build_network
 from crowdplan.rollout import Case, run_episodes
@@ -99,7 +99,7 @@ class A2CMPTrainer(TrainingLoop):
         is a sound start in a denser one; Table 1's MLP needs the same input size.
         """
         from crowdplan.errors import CrowdplanError
-        from crowdplan.training.checkpoint import load_policy
+        from crowdplan.policies.loading import load_policy
 
         src, model = load_policy("a2cmp", self.ac.init_from), self.ac.init_from
         meta, actions = src.checkpoint_meta, ActionSet(self.cfg.actions, self.cfg.sim)
@@ -152,8 +152,9 @@ class A2CMPTrainer(TrainingLoop):
         action values score those labels.
         """
         frame = "goal" if self.ac.frame == "robot_centric" else "world"
-        view = self.teacher.in_frame(frame) if hasattr(self.teacher, "in_frame") else self.teacher
-        if self.ac.il_regret_coef > 0 and not hasattr(view, "action_values"):
+        valued = isinstance(self.teacher, ActionValuePolicy)
+        view = self.teacher.in_frame(frame) if valued else self.teacher
+        if self.ac.il_regret_coef > 0 and not valued:
             from crowdplan.errors import CrowdplanError
 
             raise CrowdplanError(
@@ -176,12 +177,16 @@ class A2CMPTrainer(TrainingLoop):
         # Labels come from the teacher's velocities, expressed in the actor's action frame.
         q = teacher.action_values if self.ac.il_regret_coef > 0 else None
         data = demonstration_arrays(recs, self._encode, cfg, label=self.policy().labels, action_values=q)
-        hist = self._fit(data, self.ac.il_epochs)
-        dagger = []
-        for k in range(self.ac.dagger_rounds):
-            data, row = self._dagger_round(k, data, teacher, q)
-            hist = self._fit(data, self.ac.dagger_epochs)
-            dagger.append({**row, **(hist[-1] if hist else {})})
+        hist = imitate_actor_critic(
+            self.learner,
+            data,
+            self.ac.il_epochs,
+            self.ac.il_lr,
+            self.ac.batch_size,
+            self.ac.critic_coef,
+            self.rng,
+            regret_coef=self.ac.il_regret_coef,
+        )
         self.behaviour.load_state_dict(self.learner.state_dict())
         succ = sum(r.outcome.name == "SUCCESS" for r in recs)
         self.il_summary = {
@@ -189,44 +194,9 @@ class A2CMPTrainer(TrainingLoop):
             "teacher_success_of_qualified": succ / len(recs),
             "samples": len(data["state"]),
             **(hist[-1] if hist else {}),
-            **({"dagger": dagger} if dagger else {}),
         }
         self.stage = "rl"
         self._save("last")
-
-    def _fit(self, data: dict[str, np.ndarray], epochs: int) -> list[dict]:
-        return imitate_actor_critic(
-            self.learner,
-            self.ac.il_optimizer,
-            data,
-            epochs,
-            self.ac.il_lr,
-            self.ac.batch_size,
-            self.ac.critic_coef,
-            self.rng,
-            regret_coef=self.ac.il_regret_coef,
-        )
-
-    def _dagger_round(self, k: int, data: dict, teacher: Policy, q) -> tuple[dict, dict]:
-        """One DAgger round (Ross et al., 2011): the greedy actor drives, the teacher labels its states.
-
-        Imitation alone trains on the teacher's states only; the actor's small mistakes take it
-        to states the teacher never visits, where nothing taught it to avoid a collision.
-        Returns the data aggregated with the new states and a summary of the round.
-        """
-        n = self.ac.dagger_episodes
-        cases = [Case("train", k * n + i, stream_seed(self.cfg.seed, "dagger")) for i in range(n)]
-        recs = run_episodes(self.cfg, self.policy("greedy"), cases, self.rng, batch_size=16)
-        kept = [r for r in recs if qualified(r)]
-        row = {
-            "round": k + 1,
-            "actor_success": sum(r.outcome.name == "SUCCESS" for r in recs) / n,
-            "actor_collision": sum(r.outcome.name == "COLLISION" for r in recs) / n,
-        }
-        if kept:
-            new = demonstration_arrays(kept, self._encode, self.cfg, self.policy().labels, q, relabel_by=teacher)
-            data = {key: np.concatenate([data[key], new[key]]) for key in data}
-        return data, {**row, "samples": len(data["state"])}
 
     def store(self, rec) -> None:
         """Eq. 19 targets with the learner critic at storage time; only qualified episodes (line 13)."""
@@ -345,8 +315,6 @@ class A2CMPTrainer(TrainingLoop):
 
 def _source_humans(meta: dict) -> int:
     """The crowd size a checkpoint was trained on (its config already passed ``load_policy``)."""
-    import tomllib
+    from crowdplan.config.legacy import config_from_stored_toml
 
-    from crowdplan.config.loader import config_from_dict
-
-    return config_from_dict(tomllib.loads(meta["config_toml"])).sim.n_humans
+    return config_from_stored_toml(meta["config_toml"]).sim.n_humans

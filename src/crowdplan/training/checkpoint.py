@@ -7,7 +7,6 @@ weights, optimiser buffers, replay memory, RNG states) and one JSON document
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import tempfile
@@ -210,58 +209,3 @@ def resolve_model_path(name: str, model: str | Path | None) -> Path:
                 return cand
         raise CheckpointError(f"run folder {str(p)!r} holds no checkpoint (checkpoints/best.safetensors)")
     return p
-
-
-def load_policy(name: str, model: str | Path | None = None, mode: str = "greedy"):
-    """Rebuild a trained DVL or A2CMP policy from a checkpoint (weights only)."""
-    from crowdplan.config import ConfigError
-    from crowdplan.config.loader import config_from_dict
-
-    path = resolve_model_path(name, model)
-    tensors, meta = load_checkpoint(path, kind=name)
-    try:
-        import tomllib
-
-        cfg = config_from_dict(tomllib.loads(meta["config_toml"]))
-    except (KeyError, ConfigError, ValueError) as err:
-        raise CheckpointError(f"checkpoint {str(path)!r} carries an unusable config: {err}") from None
-    from crowdplan.envs.actions import ActionSet
-
-    actions = ActionSet(cfg.actions, cfg.sim)
-    try:
-        if name == "dvl":
-            from crowdplan.policies.dvl import DVLPolicy
-            from crowdplan.training.dvl import build_value_net
-
-            # The member count is in the weights (stacked (K, in, out) layers); older checkpoints hold one MLP.
-            first = tensors.get("model.layer0.weight")
-            members = int(first.shape[0]) if first is not None and first.dim() == 3 else 1
-            dc = dataclasses.replace(cfg.dvl, ensemble=members)
-            net = build_value_net(dc, meta["input_dim"], np.random.default_rng(0), meta.get("architecture"))
-            net.load_state_dict({k: v.numpy() for k, v in unprefixed("model.", tensors).items()})
-            policy = DVLPolicy(
-                net,
-                actions,
-                cfg.reward,
-                cfg.sim,
-                cfg.dvl.heading_feature,
-                cfg.dvl.action_frame,
-                cfg.dvl.slot_order,
-                cfg.dvl.mirrored_decisions,
-            )
-        else:
-            from crowdplan.policies.a2cmp import A2CMPPolicy
-            from crowdplan.policies.networks import build_network
-
-            net = build_network(
-                meta.get("encoder") or "mlp", meta["input_dim"], actions.n, tuple(meta["hidden_sizes"]),
-                meta.get("architecture"),
-            )
-            net.load_state_dict(unprefixed("model.", tensors))
-            policy = A2CMPPolicy(net.eval(), actions, cfg.a2cmp.frame, mode=mode).freeze()
-    except (KeyError, RuntimeError) as err:
-        raise CheckpointError(
-            f"checkpoint {str(path)!r} does not match the {name} network: {str(err).splitlines()[0]}"
-        ) from None
-    policy.checkpoint_meta = meta
-    return policy

@@ -21,7 +21,6 @@ STREAMS = {
     "dvl_demos": 3,
     "a2cmp_rl": 4,
     "a2cmp_noil_rl": 5,
-    "dagger": 6,
     "validation": 0,
 }
 

@@ -21,7 +21,7 @@ from crowdplan.envs.actions import ActionSet
 from crowdplan.policies.dvl import DVLPolicy
 from crowdplan.policies.exploration import EpsilonGreedy
 from crowdplan.policies.features import mirror_features, value_features, value_input_dim
-from crowdplan.policies.mlp import MLP
+from crowdplan.policies.loading import build_value_net
 from crowdplan.policies.orca import OrcaPolicy
 from crowdplan.rollout import Case, run_episodes
 from crowdplan.training import checkpoint as ckpt
@@ -40,74 +40,11 @@ from crowdplan.training.memory import ReplayMemory
 from crowdplan.training.runs import prepare_run_dir
 
 
-def build_value_net(dc, input_dim: int, rng: np.random.Generator, architecture: dict | None = None):
-    """DVL's value network: CADRL's MLP over a fixed crowd, or SARL's attention network over any crowd."""
-    if dc.value_net == "attention":
-        from crowdplan.policies.attention_value import AttentionValue
-
-        arch = architecture or {}
-        return AttentionValue(
-            rng,
-            **{k: tuple(v) for k, v in arch.items()},
-            **({} if "value_sizes" in arch else {"value_sizes": tuple(dc.hidden_sizes)}),
-        )
-    if dc.ensemble > 1:  # SARL's attention value above is always one network
-        from crowdplan.policies.ensemble_value import EnsembleMLP
-
-        return EnsembleMLP(input_dim, dc.hidden_sizes, dc.ensemble, rng)
-    return MLP(input_dim, dc.hidden_sizes, rng)
-
-
 def epsilon_at(episode: int, start: float, end: float, decay_episodes: int) -> float:
     """Linear decay from start to end over the first ``decay_episodes`` episodes (0-based episode)."""
     if decay_episodes <= 0 or episode >= decay_episodes:
         return end
     return start + (end - start) * episode / decay_episodes
-
-
-def exploratory_targets(tr: dict[str, np.ndarray], extras: dict[str, np.ndarray], dc) -> dict[str, np.ndarray]:
-    """What an epsilon-random step teaches V (``dvl.exploratory_target``).
-
-    ``observed`` (Algorithm 1): its observed r + gamma V(s'), so V learns the value
-    of the epsilon-greedy policy. ``greedy``: the state's target is the greedy
-    lookahead value max_a R(s, a) + gamma V(s'_a) the policy computed when it acted
-    (frozen when stored, as CrowdNav freezes every target), so V estimates the
-    greedy policy it serves rather than paying for random actions it never takes.
-    ``truncated``: every step's target is :func:`truncated_returns` of its episode.
-    ``drop`` (the same as ``dvl.store_exploratory = false``) leaves such steps out of E.
-    """
-    explored = extras["explored"].astype(bool)
-    if not dc.store_exploratory or dc.exploratory_target == "drop":
-        return {k: v[~explored] for k, v in tr.items()}
-    if dc.exploratory_target == "observed":
-        return tr
-    greedy_value = extras["action_values"].max(axis=1)
-    tr = {k: v.copy() for k, v in tr.items()}
-    if dc.exploratory_target == "greedy":
-        tr["reward"][explored] = greedy_value[explored]
-    else:  # "truncated": each step's target is its greedy segment's return, bootstrapped where exploring begins
-        tr["reward"] = truncated_returns(tr["reward"], tr["discount"], explored, greedy_value, tr["done"][-1] > 0)
-        explored = np.ones_like(explored)
-    tr["done"][explored] = 1.0  # the stored reward is the whole target
-    return tr
-
-
-def truncated_returns(
-    rewards: np.ndarray, discounts: np.ndarray, explored: np.ndarray, greedy_value: np.ndarray, terminal: bool
-) -> np.ndarray:
-    """Watkins-style returns: G_t = r_t + g_t G_{t+1} along greedy steps; G_k = greedy value at an explored step k.
-
-    The last step of a non-terminal episode bootstraps on nothing it knows, so callers
-    pass only episodes that end (goal or collision), as E does.
-    """
-    if not terminal:
-        raise ValueError("truncated returns need an episode that ends at the goal or in a collision")
-    out = np.empty(len(rewards), dtype=np.float64)
-    g = 0.0
-    for t in range(len(rewards) - 1, -1, -1):
-        g = float(greedy_value[t]) if explored[t] else float(rewards[t]) + float(discounts[t]) * g
-        out[t] = g
-    return out.astype(rewards.dtype)
 
 
 class DVLTrainer(TrainingLoop):
@@ -127,11 +64,6 @@ class DVLTrainer(TrainingLoop):
         self.target = build_value_net(self.dc, d, np.random.default_rng(0))
         self.target.copy_from(self.model)
         self.next_values: np.ndarray | None = None  # V_target(s') per memory slot; see _next_values_at
-        # Polyak average of the weights (dvl.weight_average_episodes): what is validated and kept.
-        self.average = None
-        if self.dc.weight_average_episodes > 0:
-            self.average = build_value_net(self.dc, d, np.random.default_rng(0))
-            self.average.copy_from(self.model)
         self.memory = ReplayMemory(
             self.dc.memory_capacity,
             {
@@ -145,42 +77,25 @@ class DVLTrainer(TrainingLoop):
         )
         self.rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 11]))
         self.stage, self.episode, self.best = "il", 0, None
+        self.il_summary: dict | None = None
         self.elapsed_s = 0.0
         if resume and (self.run_dir / "checkpoints" / "last.safetensors").is_file():
             self._load(self.run_dir / "checkpoints" / "last.safetensors")
 
     # -- policy views ------------------------------------------------------------------------
-    def policy(self, net=None, mirror: bool | None = None) -> DVLPolicy:
-        """The lookahead on ``net`` (the live weights by default); ``mirror`` defaults to acting's setting."""
+    def policy(self, mirror: bool | None = None) -> DVLPolicy:
+        """The lookahead on the live weights; ``mirror`` defaults to acting's setting (``dvl.mirror = "train"``)."""
         dc = self.dc
         return DVLPolicy(
-            net or self.model,
+            self.model,
             self.actions,
             self.cfg.reward,
             self.cfg.sim,
             dc.heading_feature,
             dc.action_frame,
             dc.slot_order,
-            dc.mirror_average if mirror is None else mirror,
+            dc.mirrored_training if mirror is None else mirror,
         )
-
-    def evaluated_net(self):
-        """The network validation scores and checkpoints ship: the weight average when one is kept."""
-        return self.average if self.average is not None else self.model
-
-    def update_average(self) -> None:
-        """avg <- avg + (w - avg) / H after every RL episode: an exponential average over ~H episodes.
-
-        Why: the lookahead ranks 81 candidates whose values differ by about the size of the
-        network's fitting noise; SGD's last iterate carries that noise, an average of recent
-        iterates much less (Polyak and Juditsky, 1992). Acting in training keeps the live
-        weights, so Algorithm 1 itself is unchanged.
-        """
-        if self.average is None:
-            return
-        rate = 1.0 / self.dc.weight_average_episodes
-        for p, q in zip(self.average.parameters(), self.model.parameters(), strict=True):
-            p += rate * (q - p)
 
     def _encode(self, robot, humans):
         return value_features(robot, humans, self.dc.heading_feature)
@@ -209,8 +124,6 @@ class DVLTrainer(TrainingLoop):
             self.memory.push(**transitions(r, self._encode, cfg))
         self.target.copy_from(self.model)
         self.next_values = None
-        if self.average is not None:
-            self.average.copy_from(self.model)
         self.il_summary = {
             "demonstrations": len(recs),
             "samples": len(data["state"]),
@@ -224,7 +137,7 @@ class DVLTrainer(TrainingLoop):
         if len(self.memory) == 0:
             return float("nan")
         total = 0.0
-        k, size = getattr(self.model, "members", 1), self.dc.batch_size
+        k, size = self.model.members, self.dc.batch_size
         fields = ("state", "reward", "done", "discount")
         for _ in range(n_batches):
             # One minibatch per ensemble member, each against its own target member.
@@ -236,13 +149,10 @@ class DVLTrainer(TrainingLoop):
             else:
                 b = {key: v.reshape(k, size, *v.shape[1:]) for key, v in b.items()}
             y = td_targets(b["reward"], v_next, b["done"], b["discount"])
-            if self.dc.mirror_augment:  # a state and its mirror image share their target
+            if self.dc.mirrored_training:  # a state and its mirror image share their target
                 flip = self.rng.random(b["state"].shape[:-1]) < 0.5
                 b["state"] = np.where(flip[..., None], mirror_features(b["state"]), b["state"])
-            if self.dc.rl_optimizer == "adam":
-                total += self.model.adam_mse_step(b["state"], y, self.dc.rl_lr)
-            else:
-                total += self.model.sgd_mse_step(b["state"], y, self.dc.rl_lr, self.dc.momentum)
+            total += self.model.sgd_mse_step(b["state"], y, self.dc.rl_lr, self.dc.momentum)
         return total / max(n_batches, 1)
 
     def _next_values_at(self, slots: np.ndarray) -> np.ndarray:
@@ -255,21 +165,21 @@ class DVLTrainer(TrainingLoop):
         pushed (:meth:`_push`); the numbers are Algorithm 1's, at about 10% less time per episode.
         """
         if self.next_values is None:
-            k = getattr(self.model, "members", 1)
+            k = self.model.members
             self.next_values = np.zeros((k, self.memory.capacity), dtype=np.float32)
             self._fill_next_values(np.arange(len(self.memory)))
         return self.next_values[np.arange(slots.shape[0])[:, None], slots]
 
     def _fill_next_values(self, slots: np.ndarray, chunk: int = 4096) -> None:
-        value = self.target.member_values if getattr(self.target, "members", 1) > 1 else self.target
+        value = self.target.member_values
         for i in range(0, len(slots), chunk):
             part = slots[i : i + chunk]
             v = self._target_values(self.memory.take(part, ("next_state",))["next_state"], value)
             self.next_values[:, part] = v.reshape(-1, len(part))
 
     def _target_values(self, next_state: np.ndarray, value) -> np.ndarray:
-        """V'(s') of a minibatch, mirror-averaged when the lookahead is (dvl.mirror_average)."""
-        if not self.dc.mirror_average:
+        """V'(s') of a minibatch, mirror-averaged when acting is (``dvl.mirror = "train"``)."""
+        if not self.dc.mirrored_training:
             return value(next_state)
         return 0.5 * (value(next_state) + value(mirror_features(next_state)))
 
@@ -280,24 +190,17 @@ class DVLTrainer(TrainingLoop):
             self._fill_next_values(slots)
 
     def rl_episodes(self):
-        """Algorithm 1 lines 5-12 for ``parallel_episodes`` episodes at once (1 by default)."""
+        """Algorithm 1 lines 5-12: one epsilon-greedy episode, stored if qualified, then the minibatches."""
         dc, cfg = self.dc, self.cfg
-        k = min(dc.parallel_episodes, dc.rl_episodes - self.episode)
         eps = epsilon_at(self.episode, dc.epsilon_start, dc.epsilon_end, dc.epsilon_decay_episodes)
         explorer = EpsilonGreedy(self.policy(), self.actions, eps)
-        seed = stream_seed(cfg.seed, "dvl_rl")
-        cases = [Case("train", self.episode + j, seed) for j in range(k)]
-        for rec in run_episodes(cfg, explorer, cases, self.rng, batch_size=k):
-            if qualified(rec):
-                tr = transitions(rec, self._encode, cfg)
-                if "explored" in rec.extras:
-                    tr = exploratory_targets(tr, rec.extras, dc)
-                if len(tr["reward"]):
-                    self._push(**tr)
-            loss = self.optimise(dc.batches_per_episode)
-            self.update_average()
-            self.episode += 1
-            yield episode_metrics(rec, self.episode, cfg, **{"train/epsilon": eps, "losses/value": loss})
+        case = Case("train", self.episode, stream_seed(cfg.seed, "dvl_rl"))
+        (rec,) = run_episodes(cfg, explorer, [case], self.rng)
+        if qualified(rec):  # every step, exploratory ones too, with its observed target (Algorithm 1)
+            self._push(**transitions(rec, self._encode, cfg))
+        loss = self.optimise(dc.batches_per_episode)
+        self.episode += 1
+        yield episode_metrics(rec, self.episode, cfg, **{"train/epsilon": eps, "losses/value": loss})
 
     def sync(self) -> None:
         if self.episode % self.dc.target_update_episodes == 0:
@@ -306,21 +209,21 @@ class DVLTrainer(TrainingLoop):
 
     def greedy_policy(self) -> DVLPolicy:
         """What validation scores and checkpoints ship (the policy ``load_policy`` rebuilds)."""
-        return self.policy(self.evaluated_net(), mirror=self.dc.mirrored_decisions)
+        return self.policy(mirror=self.dc.mirrored_decisions)
 
     # -- checkpoints -------------------------------------------------------------------------
     def _save(self, which: str) -> None:
         def t(arrays: dict, prefix: str) -> dict:
             return {f"{prefix}{k}": torch.from_numpy(np.ascontiguousarray(v)) for k, v in arrays.items()}
 
-        tensors = t(self.evaluated_net().state_dict(), "model.")
+        tensors = t(self.model.state_dict(), "model.")
         meta = {
             "kind": "dvl",
             "input_dim": self.model.input_dim,
             "hidden_sizes": list(self.model.hidden_sizes),
             "value_net": self.dc.value_net,
-            "ensemble": getattr(self.model, "members", 1),
-            **({"architecture": self.model.architecture()} if hasattr(self.model, "architecture") else {}),
+            "ensemble": self.model.members,
+            **({"architecture": arch} if (arch := self.model.architecture()) is not None else {}),
             "config_toml": to_toml(self.cfg),
             "episode": self.episode,
             "stage": self.stage,
@@ -328,8 +231,6 @@ class DVLTrainer(TrainingLoop):
             "seed": self.cfg.seed,
         }
         if which == "last":
-            if self.average is not None:  # "model." holds the average; training resumes from the live weights
-                tensors.update(t(self.model.state_dict(), "live."))
             tensors.update(t(self.target.state_dict(), "target."))
             tensors.update(t(self.model.optimizer_state(), "optim."))
             tensors.update(t(self.memory.state_arrays(), "memory."))
@@ -340,7 +241,7 @@ class DVLTrainer(TrainingLoop):
                 {
                     "rng": ckpt.rng_to_json(self.rng),
                     "elapsed_s": self.elapsed_s,
-                    "il_summary": getattr(self, "il_summary", None),
+                    "il_summary": self.il_summary,
                 }
             )
         ckpt.save_checkpoint(self.run_dir / "checkpoints" / f"{which}.safetensors", tensors, meta)
@@ -351,17 +252,7 @@ class DVLTrainer(TrainingLoop):
         def a(prefix: str) -> dict:
             return {k: v.numpy() for k, v in ckpt.unprefixed(prefix, tensors).items()}
 
-        live = a("live.")
-        if (self.average is not None) != bool(live):
-            from crowdplan.errors import CrowdplanError
-
-            raise CrowdplanError(
-                f"{path} was {'' if live else 'not '}written with dvl.weight_average_episodes > 0; "
-                "resume with the run's own config.toml"
-            )
-        self.model.load_state_dict(live or a("model."), a("optim."))
-        if self.average is not None:
-            self.average.load_state_dict(a("model."))
+        self.model.load_state_dict(a("model."), a("optim."))
         self.target.load_state_dict(a("target."))
         self.memory.load_arrays(a("memory."))
         self.next_values = None

@@ -34,7 +34,6 @@ def demonstration_arrays(
     cfg: Config,
     label: Callable | None = None,
     action_values: Callable | None = None,
-    relabel_by: Policy | None = None,
 ) -> dict[str, np.ndarray]:
     """States, action labels and discounted-return value targets of the demonstrations.
 
@@ -42,20 +41,15 @@ def demonstration_arrays(
     student's action labels; without it the teacher's own action indices are used.
     ``action_values(observation)`` (a value-based teacher's Q over the student's labels)
     adds each state's ``regret``: max_a Q - Q(a), shape (T, K).
-    ``relabel_by`` (DAgger): the records are the student's own episodes, and each state is
-    labelled with what this teacher would do there; value targets stay the returns the
-    student earned, so the critic learns the student's values on its own states.
     """
     states, actions, values, regrets = [], [], [], []
     for r in recs:
-        obs = Observation(r.robot[:-1], r.humans[:-1], r.time_step_s)
         gamma = float(step_discount(cfg.reward, r.time_step_s, r.robot[0, R_VPREF]))
         states.append(encode(r.robot[:-1], r.humans[:-1]))
-        vel = r.velocities if relabel_by is None else relabel_by.act(obs).velocities
-        actions.append(label(vel, r.robot[:-1]) if label is not None else r.action_index)
+        actions.append(label(r.velocities, r.robot[:-1]) if label is not None else r.action_index)
         values.append(discounted_returns(r.rewards, gamma))
         if action_values is not None:
-            q = action_values(obs)
+            q = action_values(Observation(r.robot[:-1], r.humans[:-1], r.time_step_s))
             regrets.append(q.max(axis=1, keepdims=True) - q)
     out = {
         "state": np.concatenate(states).astype(np.float32),
@@ -95,7 +89,6 @@ def imitate_value(
 
 def imitate_actor_critic(
     net,
-    optimizer: str,
     data: dict[str, np.ndarray],
     epochs: int,
     lr: float,
@@ -111,11 +104,9 @@ def imitate_actor_critic(
     nearly a tie among many actions (the median gap between its two best is about 0.001),
     so its labels alone say little; the regret term says which actions are bad, above all
     those that collide in the next step, and lets the actor pick any near-best one.
+    SGD with momentum 0.9, like CrowdNav's imitation (Adam imitated no better).
     """
-    if optimizer == "adam":
-        opt = torch.optim.Adam(net.parameters(), lr=lr)
-    else:
-        opt = torch.optim.SGD(net.parameters(), lr=lr, momentum=0.9)
+    opt = torch.optim.SGD(net.parameters(), lr=lr, momentum=0.9)
     x = torch.from_numpy(data["state"])
     a = torch.from_numpy(data["action"])
     y = torch.from_numpy(data["value"])

@@ -173,9 +173,8 @@ class Pipeline:
             return make_policy(name, self.cfg)
         model = {"dvl": "dvl", "a2cmp": "a2cmp", "a2cmp_noil": "a2cmp_noil", "a2cmp_sampled": "a2cmp"}[name]
         kind = "dvl" if name == "dvl" else "a2cmp"
-        policy = make_policy(kind, self.cfg, self.out / model, mode="sample" if name == "a2cmp_sampled" else "greedy")
-        policy.name = name
-        return policy
+        mode = "sample" if name == "a2cmp_sampled" else "greedy"
+        return make_policy(kind, self.cfg, self.out / model, mode=mode, label=name)
 
     def _stage_evaluate(self) -> None:
         from crowdplan.evaluation.metrics import summarize
