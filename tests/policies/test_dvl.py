@@ -129,6 +129,8 @@ class _SlotSpy:
 
     input_dim = value_input_dim(2)
     hidden_sizes = ()
+    crowd_size_free = False  # the ValueNet protocol's attributes the policy reads
+    members = 1
 
     def __call__(self, x):
         self.seen = x

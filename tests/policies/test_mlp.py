@@ -40,31 +40,3 @@ def test_state_round_trip_and_shape_check():
         pass
     else:
         raise AssertionError("shape mismatch accepted")
-
-
-def test_numpy_adam_matches_torch_adam_and_its_state_round_trips():
-    rng = np.random.default_rng(3)
-    m = MLP(6, (9, 4), rng)
-    net = torch.nn.Sequential(
-        torch.nn.Linear(6, 9), torch.nn.ReLU(), torch.nn.Linear(9, 4), torch.nn.ReLU(), torch.nn.Linear(4, 1)
-    )
-    with torch.no_grad():
-        for i, j in enumerate((0, 2, 4)):
-            net[j].weight.copy_(torch.from_numpy(m.weights[i].T))
-            net[j].bias.copy_(torch.from_numpy(m.biases[i]))
-    opt = torch.optim.Adam(net.parameters(), lr=0.01)
-    for step in range(6):
-        x = rng.normal(size=(12, 6)).astype(np.float32)
-        y = rng.normal(size=12).astype(np.float32)
-        if step == 3:  # continue from a restored copy: moments and step count must survive
-            restored = MLP(6, (9, 4), np.random.default_rng(99))
-            restored.load_state_dict(m.state_dict(), m.optimizer_state())
-            m = restored
-        ours = m.adam_mse_step(x, y, 0.01)
-        loss = ((net(torch.from_numpy(x)).squeeze(-1) - torch.from_numpy(y)) ** 2).mean()
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-        assert abs(ours - loss.item()) < 1e-5
-    x = rng.normal(size=(5, 6)).astype(np.float32)
-    np.testing.assert_allclose(m(x), net(torch.from_numpy(x)).squeeze(-1).detach().numpy(), atol=1e-5)

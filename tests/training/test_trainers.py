@@ -9,9 +9,9 @@ import torch
 from crowdplan import types as T
 from crowdplan.config import load_config
 from crowdplan.envs.actions import ActionSet
+from crowdplan.policies.loading import load_policy
 from crowdplan.policies.base import PolicyOutput
 from crowdplan.training.a2cmp import A2CMPTrainer
-from crowdplan.training.checkpoint import load_policy
 from crowdplan.training.dvl import DVLTrainer, epsilon_at
 from crowdplan.training.runs import RunDirError
 
@@ -90,10 +90,9 @@ def _train_kill_resume_a2cmp(cfg, tmp_path):
     return straight
 
 
-@pytest.mark.parametrize("optimizer,members,average", [("sgd", 1, 0), ("adam", 1, 0), ("sgd", 3, 0), ("sgd", 3, 4)])
-def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer, members, average):
-    over = [f"dvl.rl_optimizer={optimizer}", f"dvl.ensemble={members}", f"dvl.weight_average_episodes={average}"]
-    cfg = load_config(overrides=[*DVL_TINY, *over])
+@pytest.mark.parametrize("members,mirror", [(1, "off"), (1, "train"), (3, "decide"), (3, "train")])
+def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, members, mirror):
+    cfg = load_config(overrides=[*DVL_TINY, f"dvl.ensemble={members}", f"dvl.mirror={mirror}"])
     straight = DVLTrainer(cfg, tmp_path / "a", progress=False)
     straight.train()
     run = tmp_path / "a"
@@ -112,8 +111,6 @@ def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer, members
     resumed.train()
     for w1, w2 in zip(straight.model.parameters(), resumed.model.parameters(), strict=True):
         np.testing.assert_array_equal(w1, w2)
-    for w1, w2 in zip(straight.evaluated_net().parameters(), resumed.evaluated_net().parameters(), strict=True):
-        np.testing.assert_array_equal(w1, w2)
     rows_b = [json.loads(line) for line in (tmp_path / "b" / "metrics.jsonl").read_text().splitlines()]
     assert [r["episode"] for r in rows_b] == list(range(1, 13))
     assert rows_b == rows
@@ -121,45 +118,42 @@ def test_dvl_run_folder_and_resume_is_bit_identical(tmp_path, optimizer, members
     with pytest.raises(RunDirError, match="--resume"):
         DVLTrainer(cfg, run, progress=False)
     policy = load_policy("dvl", run)
-    assert policy.name == "dvl"
-    assert getattr(policy.value_net, "members", 1) == members
-    # Mirror-averaged decisions are validated, shipped and (the defaults) taken in training too.
-    assert policy.mirror and straight.greedy_policy().mirror and straight.policy().mirror
-    acting_alone = DVLTrainer(
-        load_config(overrides=[*DVL_TINY, "dvl.mirror_average=false"]), tmp_path / "v", progress=False
-    )
-    assert acting_alone.greedy_policy().mirror and not acting_alone.policy().mirror
-    # What is shipped is what was validated: the weight average when one is kept.
+    assert policy.name == "dvl" and policy.checkpoint_meta["kind"] == "dvl"
+    assert policy.value_net.members == members
+    # dvl.mirror: decisions that are validated and shipped mirror unless "off"; acting in training only for "train".
+    assert policy.mirror == straight.greedy_policy().mirror == (mirror != "off")
+    assert straight.policy().mirror == (mirror == "train")
     shipped = load_policy("dvl", run / "checkpoints" / "last.safetensors").value_net.parameters()
-    for w1, w2 in zip(straight.evaluated_net().parameters(), shipped, strict=True):
+    for w1, w2 in zip(straight.model.parameters(), shipped, strict=True):
         np.testing.assert_array_equal(w1, w2)
-    if average:
-        assert any(not np.array_equal(w1, w2) for w1, w2 in zip(straight.model.parameters(), shipped, strict=True))
 
 
-def test_dvl_weight_average_is_an_exponential_average_of_the_live_weights(tmp_path):
-    cfg = load_config(overrides=[*DVL_TINY, "dvl.weight_average_episodes=4"])
-    trainer = DVLTrainer(cfg, tmp_path / "w", progress=False)
-    avg = [p.copy() for p in trainer.evaluated_net().parameters()]
-    for p in trainer.model.parameters():
-        p += 1.0
-    trainer.update_average()
-    for a0, a1, w in zip(avg, trainer.evaluated_net().parameters(), trainer.model.parameters(), strict=True):
-        np.testing.assert_allclose(a1, a0 + 0.25 * (w - a0), rtol=1e-6)
+@pytest.mark.parametrize("mirror", ["off", "decide", "train"])
+def test_dvl_mirror_augments_minibatch_rows_only_when_it_trains(tmp_path, mirror, monkeypatch):
+    import crowdplan.training.dvl as dvl_module
+
+    calls = []
+    original = dvl_module.mirror_features
+    monkeypatch.setattr(dvl_module, "mirror_features", lambda x: calls.append(x.shape) or original(x))
+    cfg = load_config(overrides=[*DVL_TINY, "dvl.rl_episodes=1", "dvl.validation_cases=0", f"dvl.mirror={mirror}"])
+    trainer = DVLTrainer(cfg, tmp_path / "m", progress=False)
+    trainer.imitation()
+    trainer.optimise(2)
+    # "train": the cached target values are mirror-averaged (the whole memory) and both minibatches are mirrored.
+    assert len(calls) == (3 if mirror == "train" else 0)
 
 
-@pytest.mark.parametrize("members,mirror", [(1, "false"), (3, "true")])
+@pytest.mark.parametrize("members,mirror", [(1, "decide"), (3, "train")])
 def test_dvl_cached_target_values_are_the_target_networks_values_of_every_stored_next_state(
     tmp_path, members, mirror
 ):
     over = ["dvl.target_update_episodes=5", "dvl.memory_capacity=300", f"dvl.ensemble={members}"]
-    cfg = load_config(overrides=[*DVL_TINY, *over, f"dvl.mirror_average={mirror}"])
+    cfg = load_config(overrides=[*DVL_TINY, *over, f"dvl.mirror={mirror}"])
     trainer = DVLTrainer(cfg, tmp_path / "c", progress=False)
     trainer.train()  # syncs at 5 and 10, the ring buffer wraps
     assert len(trainer.memory) == 300 and trainer.next_values is not None
     s_next = trainer.memory.data["next_state"]
-    value = trainer.target.member_values if members > 1 else trainer.target
-    expected = trainer._target_values(s_next, value).reshape(members, -1)
+    expected = trainer._target_values(s_next, trainer.target.member_values).reshape(members, -1)
     np.testing.assert_allclose(trainer.next_values, expected, rtol=1e-5, atol=1e-6)
     # A resumed run reads the cache back instead of recomputing it.
     resumed = DVLTrainer(cfg, tmp_path / "c", resume=True, progress=False)
@@ -207,48 +201,12 @@ def test_a2cmp_regret_imitation_scores_the_actor_labels_with_the_dvl_teacher(tmp
     assert trainer.il_summary["expected_regret"] >= 0.0
 
 
-def test_a2cmp_dagger_relabels_the_actors_own_states_with_the_teachers_choice(tmp_path):
-    from crowdplan.policies.base import Observation
-    from crowdplan.rollout import Case, run_episodes
-    from crowdplan.training.imitation import demonstration_arrays
-
-    over = ["a2cmp.il_regret_coef=50", "a2cmp.rl_episodes=0", "a2cmp.dagger_rounds=2", "a2cmp.dagger_episodes=3"]
-    cfg = load_config(overrides=[*A2_TINY, *over, "a2cmp.dagger_epochs=1"])
-    trainer = A2CMPTrainer(cfg, tmp_path / "d", teacher=_tiny_dvl_teacher(cfg), progress=False)
-    trainer.train()
-    rounds = trainer.il_summary["dagger"]
-    assert [r["round"] for r in rounds] == [1, 2]
-    assert rounds[0]["samples"] < rounds[1]["samples"] == trainer.il_summary["samples"]
-    # The actor's states carry the teacher's argmax there (goal frame: teacher index = actor label).
-    view = trainer.teacher_view()
-    rec = run_episodes(cfg, trainer.policy("greedy"), [Case("train", 0, 99)], np.random.default_rng(0))[0]
-    data = demonstration_arrays(
-        [rec], trainer._encode, cfg, trainer.policy().labels, view.action_values, relabel_by=view
-    )
-    q = view.action_values(Observation(rec.robot[:-1], rec.humans[:-1], rec.time_step_s))
-    assert np.array_equal(data["action"], q.argmax(axis=1))
-    assert np.allclose(data["regret"].min(axis=1), 0.0) and len(data["value"]) == rec.steps
-
-
 def test_a2cmp_regret_imitation_needs_a_value_teacher(tmp_path):
     from crowdplan.errors import CrowdplanError
 
     cfg = load_config(overrides=[*A2_TINY, "a2cmp.il_regret_coef=50"])
     with pytest.raises(CrowdplanError, match="il_regret_coef"):
         A2CMPTrainer(cfg, tmp_path / "g", teacher=GoalSeeker(), progress=False).train()
-
-
-def test_dvl_can_keep_exploratory_steps_out_of_the_memory(tmp_path):
-    # epsilon = 1: every RL step is exploratory, so only the demonstrations stay in E.
-    over = [*DVL_TINY, "dvl.epsilon_start=1", "dvl.epsilon_end=1", "dvl.validation_cases=0"]
-    kept = DVLTrainer(load_config(overrides=[*over, "dvl.store_exploratory=false"]), tmp_path / "a", progress=False)
-    kept.imitation()
-    after_il = len(kept.memory)
-    kept.train()
-    assert len(kept.memory) == after_il
-    every = DVLTrainer(load_config(overrides=over), tmp_path / "b", progress=False)
-    every.train()
-    assert len(every.memory) > after_il
 
 
 def test_a2cmp_attention_trains_resumes_and_loads_for_another_crowd_size(tmp_path):
