@@ -82,13 +82,11 @@ def main() -> None:
             "a2cmp.validation_cases=0",
         ]
         cfg_t = load_config(overrides=over)
-        members, mirrored = cfg_t.dvl.ensemble, cfg_t.dvl.mirror_average
-        flip = "false" if mirrored else "true"
+        members, mirrored = cfg_t.dvl.ensemble, cfg_t.dvl.mirrored_training
         dvl_variants = {
             (f"dvl (ensemble of {members})" if members > 1 else "dvl") + (", mirrored" if mirrored else ""): [],
-            ("dvl (not mirrored)" if mirrored else "dvl (mirrored)"): [
-                f"dvl.mirror_average={flip}",
-                f"dvl.mirror_augment={flip}",
+            ("dvl (not mirrored in training)" if mirrored else "dvl (mirrored)"): [
+                f"dvl.mirror={'decide' if mirrored else 'train'}"
             ],
             **({"dvl (one MLP)": ["dvl.ensemble=1"]} if members > 1 else {}),
             "sarl": ["dvl.ensemble=1", "dvl.value_net=attention"],

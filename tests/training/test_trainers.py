@@ -9,8 +9,8 @@ import torch
 from crowdplan import types as T
 from crowdplan.config import load_config
 from crowdplan.envs.actions import ActionSet
-from crowdplan.policies.loading import load_policy
 from crowdplan.policies.base import PolicyOutput
+from crowdplan.policies.loading import load_policy
 from crowdplan.training.a2cmp import A2CMPTrainer
 from crowdplan.training.dvl import DVLTrainer, epsilon_at
 from crowdplan.training.runs import RunDirError
