@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from crowdplan.config import Config, config_from_dict
+from crowdplan.config.legacy import migrate
 from crowdplan.config.loader import to_toml
 from crowdplan.errors import CrowdplanError
 from crowdplan.rollout import Case, EpisodeRecord
@@ -132,7 +133,7 @@ def load_records(path: str | Path) -> tuple[list[EpisodeRecord], Config]:
         if meta.get("version") != VERSION:
             raise RecordsError(f"{str(path)!r} is records format version {meta.get('version')}; "
                                f"this crowdplan reads version {VERSION} (upgrade crowdplan)")
-        cfg = config_from_dict(tomllib.loads(str(arrays["config_toml"])))
+        cfg = config_from_dict(migrate(tomllib.loads(str(arrays["config_toml"])), f"records {str(path)!r}"))
         records = _rebuild(arrays, meta)
     except RecordsError:
         raise

@@ -88,3 +88,19 @@ def test_a_run_folders_old_config_toml_loads(tmp_path):
     (tmp_path / "bad.toml").write_text("[dvl\n")
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_stored_config(tmp_path / "bad.toml")
+
+
+def test_an_old_run_folder_resumes_with_its_old_keys(tmp_path, capsys):
+    from crowdplan.cli.main import main
+
+    out = tmp_path / "run"
+    tiny = ["--set", "dvl.il_episodes=4", "--set", "dvl.il_epochs=1", "--set", "dvl.rl_episodes=2"]
+    assert main(["train", "dvl", "--out", str(out), "--quiet", *tiny, "--set", "dvl.validation_cases=0"]) == 0
+    config = out / "config.toml"  # as an older crowdplan wrote it: the mirror flags, Adam's key
+    old = config.read_text().replace('mirror = "train"', "mirror_average = false\nmirror_augment = false")
+    config.write_text(old.replace("[dvl]\n", '[dvl]\nrl_optimizer = "sgd"\n'))
+    assert main(["train", "dvl", "--resume", str(out), "--quiet"]) == 0
+    config.write_text(old.replace("[dvl]\n", '[dvl]\nrl_optimizer = "adam"\n'))
+    assert main(["train", "dvl", "--resume", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "dvl.rl_optimizer = 'adam'" in err

@@ -31,7 +31,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from crowdplan.config import load_config
+    from crowdplan.config.legacy import load_stored_config
 
     if args.resume:
         run_dir = Path(args.resume)
@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
             from crowdplan.training.runs import RunDirError
 
             raise RunDirError(f"cannot resume {str(run_dir)!r}: it holds no config.toml")
-        cfg = load_config(run_dir / "config.toml")
+        cfg = load_stored_config(run_dir / "config.toml")
     else:
         extra = [f"seed={args.seed}"] if args.seed is not None else []
         if args.no_il:

@@ -74,9 +74,9 @@ class Pipeline:
         self.out.mkdir(parents=True, exist_ok=True)
         if state_file.is_file() and resume:
             self.state = json.loads(state_file.read_text())
-            from crowdplan.config import load_config
+            from crowdplan.config.legacy import load_stored_config
 
-            self.cfg = load_config(self.out / "config.toml")
+            self.cfg = load_stored_config(self.out / "config.toml")
         else:
             self.state = {"seed": cfg.seed, "episodes": episodes, "stages": {}, "seconds": {}}
             save_config(cfg, self.out / "config.toml")

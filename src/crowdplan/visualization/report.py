@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from crowdplan.config import Config, load_config
+from crowdplan.config.legacy import load_stored_config
 from crowdplan.errors import CrowdplanError
 from crowdplan.evaluation.metrics import summarize
 from crowdplan.rollout import EpisodeRecord
@@ -62,7 +63,7 @@ def gather(root: str | Path, *, episodes: int = 4, progress: bool = True) -> Rep
         cfg, config_text = load_config(), None
         notes.append("No config.toml found: the defaults (the paper's settings) are assumed.")
     else:
-        cfg, config_text = load_config(config_path), config_path.read_text()
+        cfg, config_text = load_stored_config(config_path), config_path.read_text()
     records: dict[str, list[EpisodeRecord]] = {}
     record_cfgs: dict[str, Config] = {}
     for path in sorted([*root.glob("eval/records_*.npz"), *root.glob("records_*.npz")]):
