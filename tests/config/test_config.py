@@ -21,7 +21,7 @@ def one_line_error(overrides=(), data=None, path=None) -> str:
     return message
 
 
-def test_defaults_are_the_papers_settings():
+def test_defaults_keep_the_papers_scene_reward_and_actions():
     cfg = load_config()
     assert cfg == Config()
     assert cfg.sim.n_humans == 5 and cfg.sim.time_step_s == 0.25 and cfg.sim.time_limit_s == 25.0

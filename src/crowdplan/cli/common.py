@@ -71,7 +71,7 @@ dpi_int = int_in(1, MAX_DPI, "a resolution in dots per inch")
 
 def add_config_args(p: argparse.ArgumentParser) -> None:
     """``--config FILE``, ``--set section.key=value`` and the common scenario shortcuts."""
-    p.add_argument("--config", help="TOML file of settings (defaults: the paper's)")
+    p.add_argument("--config", help="TOML file of settings, or a preset: paper, table2, quick (default: crowdplan's)")
     p.add_argument(
         "--set",
         dest="overrides",

@@ -1,4 +1,4 @@
-"""Typed, validated configuration: frozen dataclasses whose defaults are the paper's settings."""
+"""Typed, validated configuration: frozen dataclasses with crowdplan's defaults; presets by name (``paper``)."""
 
 from crowdplan.config.loader import (
     ConfigError,

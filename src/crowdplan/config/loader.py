@@ -16,6 +16,7 @@ import typing
 from pathlib import Path
 from typing import Any
 
+from crowdplan.config.presets import resolve_config_path
 from crowdplan.config.schema import Config, ConfigValueError
 from crowdplan.errors import CrowdplanError
 
@@ -169,7 +170,7 @@ def load_config(path: str | Path | None = None, overrides: typing.Sequence[str] 
     """Load a TOML file (or the defaults), apply overrides and validate."""
     data: dict[str, Any] = {}
     if path is not None:
-        p = Path(path)
+        p = resolve_config_path(path)  # a bare name such as "paper" is a packaged preset
         if not p.is_file():
             what = "is a folder, not a file" if p.is_dir() else "does not exist"
             raise ConfigError(f"config file {str(p)!r} {what}")

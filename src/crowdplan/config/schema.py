@@ -1,6 +1,9 @@
-"""Configuration sections. Each field's default is the paper's (or CrowdNav's) setting.
+"""Configuration sections, with crowdplan's defaults.
 
-Every section validates itself at construction (``__post_init__``), so an
+Most defaults are the paper's settings, or CrowdNav's where the paper is silent; where a
+default departs from what the paper writes, its comment says so, and the ``paper`` preset
+(``--config paper``, ``configs/paper.toml``) restores the paper's value. Every key is listed
+in docs/config.md. Every section validates itself at construction (``__post_init__``), so an
 object that exists is a valid one.
 """
 
@@ -129,7 +132,7 @@ class DVLConfig:
     hidden_sizes: tuple[int, ...] = (150, 100, 100)
     value_net: str = "mlp"  # mlp: CADRL's MLP on all N humans | attention: SARL's attention pooling (issue 6)
     heading_feature: bool = True  # feed the robot's heading; CrowdNav zeroes it for holonomic robots
-    ensemble: int = 3  # MLP value: the mean of K MLPs trained side by side (policies/ensemble_value.py); SARL: one
+    ensemble: int = 3  # MLP value: the mean of K MLPs trained side by side; SARL: one; the paper: 1
     slot_order: str = "decision"  # decision: one human-to-slot map for all candidates | candidate: each its own
     action_frame: str = "world"  # goal: headings laid out from the goal direction | world: from the x axis
     il_episodes: int = 3000

@@ -155,8 +155,9 @@ class CrowdNavEnv(gym.Env):
 
     ## Rewards
     Paper Eq. 20 from :mod:`crowdplan.envs.rewards`: -0.25 on collision, +1 on reaching
-    the goal, a discomfort penalty when the robot passes closer than 0.2 m to a human
-    (-0.1 + d/2 by default), 0 otherwise. ``info["reward_terms"]`` holds each term.
+    the goal, a discomfort penalty when the robot passes closer than d < 0.2 m to a human
+    (``(d - 0.2) * 0.5 * dt`` by default, CrowdNav's; ``reward.discomfort_form``), 0 otherwise.
+    ``info["reward_terms"]`` holds each term.
 
     ## Starting State
     ``phase="train"``: the robot starts at a random point of the circle with its goal
@@ -177,7 +178,8 @@ class CrowdNavEnv(gym.Env):
     import crowdplan.envs, gymnasium
     env = gymnasium.make("crowdplan/CircleCrossing-v0", phase="test", overrides=["sim.n_humans=10"])
     ```
-    - ``config``: a :class:`~crowdplan.config.Config` (defaults: the paper's settings).
+    - ``config``: a :class:`~crowdplan.config.Config` (defaults: crowdplan's; ``load_config("paper")``
+      gives the paper as written).
     - ``render_mode``: ``None``, ``"human"`` or ``"rgb_array"``.
     - ``phase``: ``"train"``, ``"val"`` or ``"test"``.
     - ``overrides``: ``"section.key=value"`` strings applied on top of ``config``.

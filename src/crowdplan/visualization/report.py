@@ -61,7 +61,7 @@ def gather(root: str | Path, *, episodes: int = 4, progress: bool = True) -> Rep
     config_path = next((p for p in [root / "config.toml", *(r / "config.toml" for r in runs)] if p.is_file()), None)
     if config_path is None:
         cfg, config_text = load_config(), None
-        notes.append("No config.toml found: the defaults (the paper's settings) are assumed.")
+        notes.append("No config.toml found: crowdplan's defaults are assumed.")
     else:
         cfg, config_text = load_stored_config(config_path), config_path.read_text()
     records: dict[str, list[EpisodeRecord]] = {}

@@ -1,0 +1,66 @@
+"""Named presets: --config paper | table2 | quick resolve to the packaged files."""
+
+import dataclasses
+
+import pytest
+
+from crowdplan.cli.main import main
+from crowdplan.config import Config, ConfigError, load_config
+from crowdplan.config.presets import PresetError, preset_names
+from crowdplan.errors import CrowdplanError
+
+
+def departures(cfg: Config) -> dict[str, object]:
+    """Dotted keys whose value differs from crowdplan's defaults."""
+    out, default = {}, Config()
+    for f in dataclasses.fields(cfg):
+        a, b = getattr(cfg, f.name), getattr(default, f.name)
+        if dataclasses.is_dataclass(a):
+            out.update(
+                {
+                    f"{f.name}.{g.name}": getattr(a, g.name)
+                    for g in dataclasses.fields(a)
+                    if getattr(a, g.name) != getattr(b, g.name)
+                }
+            )
+        elif a != b:
+            out[f.name] = a
+    return out
+
+
+def test_the_paper_preset_is_the_paper_as_written():
+    assert departures(load_config("paper")) == {
+        "dvl.ensemble": 1,
+        "dvl.mirror": "off",
+        "a2cmp.lr": 0.001,
+        "a2cmp.entropy_coef": 0.01,
+        "a2cmp.td_lambda": 0.0,
+        "a2cmp.policy_loss": "log",
+        "a2cmp.update_per": "experience",
+        "a2cmp.normalize_advantage": False,
+        "a2cmp.il_regret_coef": 0.0,
+    }
+
+
+def test_table2_and_quick_presets_and_overrides_on_top():
+    assert departures(load_config("table2")) == {"a2cmp.lr": 0.001, "a2cmp.entropy_coef": 0.01}
+    quick = load_config("quick", ["dvl.rl_episodes=3"])
+    assert quick.dvl.rl_episodes == 3 and quick.dvl.il_episodes == 40
+    assert preset_names() == ["paper", "quick", "table2"]
+
+
+def test_an_unknown_preset_is_a_one_line_error_listing_the_presets(capsys):
+    with pytest.raises(PresetError) as err:
+        load_config("papr")
+    assert str(err.value) == "no config file or preset named 'papr'; presets: paper, quick, table2"
+    assert isinstance(err.value, CrowdplanError)
+    assert main(["evaluate", "--config", "papr", "--episodes", "1"]) == 2
+    assert capsys.readouterr().err == f"crowdplan: error: {err.value}\n"
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_config("configs/paper.toml")  # a path is a path, never a preset
+
+
+def test_an_existing_file_wins_over_a_preset_of_the_same_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "paper").write_text("[sim]\nn_humans = 3\n")
+    assert load_config("paper").sim.n_humans == 3 and load_config("paper").dvl.ensemble == 3
