@@ -64,7 +64,7 @@ def test_quick_reproduce_writes_every_artefact_and_resumes(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_serial_reproduce_trains_the_ablation_in_process(tmp_path):
-    from crowdplan.training import reproduce
+    from crowdplan import pipeline as reproduce
 
     out = tmp_path / "serial"
     cfg = load_config(QUICK)

@@ -181,7 +181,6 @@ COMMANDS = {
         _flag("--cases", SMALL),
         _flag("--animations", SMALL),
         _flag("--window", SMALL),
-        _flag("--episodes", SMALL),
         _flag("--dpi", DPI),
         _flag("--max-frames", SMALL),
     ],

@@ -40,6 +40,6 @@ def test_plot_and_report(tmp_path, capsys):
     assert main(["plot", str(run), "--out", str(out), "--window", "5", "--dpi", "20"]) == 0
     assert out.is_file() and "mine: 60 episodes" in capsys.readouterr().out
     rep = tmp_path / "report.html"
-    assert main(["report", str(run), "--out", str(rep), "--episodes", "1", "--animations", "0", "--dpi", "20",
+    assert main(["report", str(run), "--out", str(rep), "--animations", "0", "--dpi", "20",
                  "--window", "5"]) == 0
     assert rep.is_file() and (tmp_path / "report.md").is_file()

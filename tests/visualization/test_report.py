@@ -63,13 +63,22 @@ def test_report_of_a_reproduce_folder(tmp_path, tiny_cfg):
     assert "| orca |" in md
 
 
-def test_report_without_records_runs_the_policies_it_can_load(tmp_path, tiny_cfg):
+def test_report_without_records_says_so_and_simulates_nothing(tmp_path, tiny_cfg, monkeypatch):
+    import crowdplan.evaluation.runner
+    import crowdplan.rollout
+
+    def no_live_episodes(*args, **kwargs):
+        raise AssertionError("a report must draw from records only")
+
+    for module, name in ((crowdplan.rollout, "run_episodes"), (crowdplan.evaluation.runner, "run_episodes"),
+                         (crowdplan.evaluation.runner, "evaluate")):
+        monkeypatch.setattr(module, name, no_live_episodes)
     run = make_training_run(tmp_path / "run", tiny_cfg)
-    html_path, _md = write_report(run, tmp_path / "report.html", episodes=2, **FAST)
+    html_path, md_path = write_report(run, tmp_path / "report.html", **FAST)
     page = html_path.read_text()
     assert_self_contained(page)
-    assert "no saved episode records" in page and "ran 2 test cases" in page
-    assert "Could not load policy &#x27;a2cmp&#x27;" in page or "| a2cmp |" in (tmp_path / "report.md").read_text()
+    assert "no saved episode records" in page and "crowdplan evaluate --records" in page
+    assert "| orca |" not in md_path.read_text()
 
 
 def test_report_needs_a_folder_and_an_html_name(tmp_path):

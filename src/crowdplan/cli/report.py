@@ -17,8 +17,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--animations", type=non_negative_int, default=2,
                    help="GIFs per policy (default 2: first case, first failure)")
     p.add_argument("--window", type=positive_int, default=100, help="moving-average window of the training curves")
-    p.add_argument("--episodes", type=positive_int, default=4,
-                   help="test cases to run per policy when no records are saved")
     p.add_argument("--dpi", type=dpi_int, default=90,
                    help="figure resolution; animations use 80%% of it (sets the file size)")
     p.add_argument("--max-frames", type=int_in(2), default=80, help="frames per animation at most")
@@ -30,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
 
     out = Path(args.out) if args.out else Path(args.run_dir) / "report.html"
     html_path, md_path = write_report(args.run_dir, out, cases=args.cases, animations=args.animations,
-                                      window=args.window, episodes=args.episodes, dpi=args.dpi,
+                                      window=args.window, dpi=args.dpi,
                                       max_frames=args.max_frames)
     print(f"wrote {html_path} ({html_path.stat().st_size / 1e6:.1f} MB, self-contained) and {md_path}")
     return 0

@@ -30,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from crowdplan.evaluation.seeds import aggregate, seeds_table
-    from crowdplan.training.reproduce import Pipeline
+    from crowdplan.pipeline import Pipeline
 
     if args.quick and not args.config:
         args.config = str(resources.files("crowdplan") / "configs" / "quick.toml")

@@ -32,6 +32,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from crowdplan.config.legacy import load_stored_config
+    from crowdplan.training.train import train
 
     if args.resume:
         run_dir = Path(args.resume)
@@ -60,18 +61,3 @@ def run(args: argparse.Namespace) -> int:
     print(f"best checkpoint: {best}")
     return 0
 
-
-def train(algo: str, cfg, run_dir: Path, resume: bool, overwrite: bool, teacher: str | None, progress: bool) -> Path:
-    """Library entry shared with ``crowdplan reproduce``."""
-    if algo == "dvl":
-        from crowdplan.training.dvl import DVLTrainer
-
-        return DVLTrainer(cfg, run_dir, resume=resume, overwrite=overwrite, progress=progress).train()
-    from crowdplan.policies.registry import make_policy
-    from crowdplan.training.a2cmp import A2CMPTrainer
-
-    needs_teacher = cfg.a2cmp.imitation and not cfg.a2cmp.init_from
-    teacher_policy = make_policy("dvl", cfg, teacher) if needs_teacher else None
-    return A2CMPTrainer(
-        cfg, run_dir, teacher=teacher_policy, resume=resume, overwrite=overwrite, progress=progress
-    ).train()

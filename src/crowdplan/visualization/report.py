@@ -7,10 +7,10 @@ the same images, written into a ``<name>_files/`` folder beside it.
 
 Inputs: a reproduce folder (``eval/summary.json``, ``eval/records_<policy>.npz``,
 sub-runs with ``metrics.jsonl``), one training-run folder, or a ``crowdplan demo``
-output folder (``summary.json`` and ``records_<policy>.npz`` at its top). When
-no episode records exist, a few test cases are run with every policy that can
-be loaded, and the report says so; anything that is missing is listed at the
-top of the page rather than silently left out.
+output folder (``summary.json`` and ``records_<policy>.npz`` at its top). Figures
+come from saved records only: nothing is simulated here, so a report shows what was
+measured. Anything that is missing is listed at the top of the page rather than
+silently left out.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ class ReportInputs:
     record_cfgs: dict[str, Config] = field(default_factory=dict)  # the config saved with each records file
 
 
-def gather(root: str | Path, *, episodes: int = 4, progress: bool = True) -> ReportInputs:
+def gather(root: str | Path) -> ReportInputs:
     """Collect config, summaries, records and training runs under ``root`` (see the module docstring)."""
     from crowdplan.records import load_records
     from crowdplan.visualization.curves import find_runs
@@ -87,40 +87,9 @@ def gather(root: str | Path, *, episodes: int = 4, progress: bool = True) -> Rep
             summaries[name] = summarize(recs, cfg.reward, cfg.sim.discomfort_dist_m)
             notes.append(f"Table 3 row {name!r} is computed from its saved records (no decision time measured).")
     if not records:
-        records, fresh = _run_fallback(root, runs, cfg, episodes, notes, progress)
-        for name, summary in fresh.items():
-            summaries.setdefault(name, summary)
+        notes.append(f"{root} holds no saved episode records (eval/records_<policy>.npz), so there are no "
+                     "trajectories or animations; save them with crowdplan evaluate --records FILE.")
     return ReportInputs(root, cfg, config_text, runs, summaries, records, notes, record_cfgs)
-
-
-def _run_fallback(root: Path, runs: list[Path], cfg: Config, episodes: int, notes: list[str], progress: bool):
-    """No records were saved: run a few test cases with every policy that loads."""
-    from crowdplan.evaluation.runner import evaluate
-    from crowdplan.policies.registry import make_policy
-
-    wanted: list[tuple[str, str, Path | None]] = []  # (label, policy name, model folder)
-    for run in runs:
-        try:
-            algo = str(json.loads((run / "run.json").read_text()).get("algo", ""))
-        except (OSError, json.JSONDecodeError):
-            algo = ""
-        if algo in ("dvl", "a2cmp", "a2cmp_noil"):
-            wanted.append((algo, "dvl" if algo == "dvl" else "a2cmp", run))
-    wanted.append(("orca", "orca", None))
-    records, summaries = {}, {}
-    for label, name, model in wanted:
-        try:
-            policy = make_policy(name, cfg, model)
-        except (CrowdplanError, ImportError, OSError) as err:
-            notes.append(f"Could not load policy {label!r} from {model or 'the shipped weights'}: {err}")
-            continue
-        result = evaluate(cfg, policy, episodes, "test", progress=progress)
-        records[label], summaries[label] = result.records, result.summary
-    ran = ", ".join(records) or "none"
-    notes.append(f"{root} holds no saved episode records (eval/records_<policy>.npz): ran {episodes} test cases "
-                 f"now with: {ran}. Numbers from so few cases are not the paper's protocol; run "
-                 "crowdplan evaluate --records FILE for that.")
-    return records, summaries
 
 
 def _md_table_to_html(md: str) -> str:
@@ -165,7 +134,7 @@ figcaption{font-size:13px;color:#555}"""
 
 
 def write_report(root: str | Path, out: str | Path, *, cases: int = 4, animations: int = 2, window: int = 100,
-                 episodes: int = 4, dpi: int = 90, max_frames: int | None = 80,
+                 dpi: int = 90, max_frames: int | None = 80,
                  progress: bool = True) -> tuple[Path, Path]:
     """Write ``out`` (HTML) and its Markdown twin ``out`` with suffix ``.md``; return both paths.
 
@@ -175,7 +144,6 @@ def write_report(root: str | Path, out: str | Path, *, cases: int = 4, animation
         cases: trajectories per policy in the grid.
         animations: GIFs per policy (first case, then the first failure).
         window: moving-average window of the training curves.
-        episodes: test cases to run per policy when no records are saved.
         dpi, max_frames: figure resolution (animations use 80% of it) and animation length; they set the file size.
     """
     from crowdplan.evaluation.table import table3
@@ -192,7 +160,7 @@ def write_report(root: str | Path, out: str | Path, *, cases: int = 4, animation
     check_output_file(out, "report file")
     check_output_file(out.with_suffix(".md"), "report's Markdown twin")
     check_output_dir(out.with_name(f"{out.stem}_files"), "report's image folder")
-    data = gather(root, episodes=episodes, progress=progress)
+    data = gather(root)
     assets = out.with_name(f"{out.stem}_files")
     assets.mkdir(parents=True, exist_ok=True)
     html_parts: list[str] = []

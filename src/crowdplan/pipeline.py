@@ -118,7 +118,7 @@ class Pipeline:
 
     # -- training stages -----------------------------------------------------------------------
     def _train(self, algo: str, run_dir: Path, cfg: Config, teacher: Path | None = None) -> None:
-        from crowdplan.cli.train import train
+        from crowdplan.training.train import train
 
         status = run_status(run_dir)
         if status == "done":
@@ -224,7 +224,7 @@ class Pipeline:
 
 def _train_logged(cfg: Config, run_dir: Path, log: Path) -> None:
     """A training stage in a child process, its output in ``log``; resumes a partial run."""
-    from crowdplan.cli.train import train
+    from crowdplan.training.train import train
 
     with open(log, "a", buffering=1) as fh:
         sys.stdout = sys.stderr = fh
