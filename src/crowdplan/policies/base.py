@@ -93,7 +93,12 @@ class ActionValuePolicy(Policy, Protocol):
         """The same policy with its headings laid out from ``world`` or the ``goal`` direction."""
         ...
 
+    def index_velocity(self, index: np.ndarray, robot: np.ndarray) -> np.ndarray:
+        """World-frame velocities (B, 2) of action indices (B,) in this policy's action frame."""
+        ...
 
+
+@runtime_checkable
 class ValueNet(Protocol):
     """DVL's state-value network V(s) (numpy, hand-written gradients): MLP, ensemble or SARL's attention.
 

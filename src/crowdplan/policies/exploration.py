@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from crowdplan import types as T
 from crowdplan.envs.actions import ActionSet
-from crowdplan.policies.base import Observation, Policy, PolicyOutput
+from crowdplan.policies.base import ActionValuePolicy, Observation, PolicyOutput
 
 
 class EpsilonGreedy:
@@ -16,7 +15,7 @@ class EpsilonGreedy:
     e.g. goal-frame headings), so recorded action indices stay in one frame.
     """
 
-    def __init__(self, policy: Policy, actions: ActionSet, epsilon: float) -> None:
+    def __init__(self, policy: ActionValuePolicy, actions: ActionSet, epsilon: float) -> None:
         self.policy = policy
         self.actions = actions
         self.epsilon = float(epsilon)
@@ -29,7 +28,5 @@ class EpsilonGreedy:
         if explore.any():
             idx = out.action_index.copy()
             idx[explore] = rng.integers(0, self.actions.n, size=int(explore.sum()))
-            to_vel = getattr(self.policy, "index_velocity", None)
-            vel = to_vel(idx, obs.robot) if to_vel else self.actions.to_velocity(idx, obs.robot[:, T.R_VPREF])
-            out = PolicyOutput(vel, idx, out.extras)
+            out = PolicyOutput(self.policy.index_velocity(idx, obs.robot), idx, out.extras)
         return out
