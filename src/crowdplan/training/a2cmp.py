@@ -41,6 +41,7 @@ from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import a2cmp_losses, lambda_returns
 from crowdplan.training.memory import ReplayMemory
 from crowdplan.training.runs import prepare_run_dir
+from crowdplan.training.warm_start import copy_warm_start, warm_start_source
 from crowdplan.types import joint_state_dim
 
 
@@ -59,7 +60,7 @@ class A2CMPTrainer(TrainingLoop):
         self.cfg, self.ac = cfg, cfg.a2cmp
         self.schedule, self.label = cfg.a2cmp, "a2cmp"
         algo = "a2cmp" if self.ac.imitation else "a2cmp_noil"
-        start = self._warm_start_source() if self.ac.init_from and not resume else None  # before any folder
+        start = warm_start_source(cfg) if self.ac.init_from and not resume else None  # before any folder
         self.run_dir = prepare_run_dir(run_dir, cfg, algo, resume, overwrite)
         self.teacher = teacher
         self.progress = progress
@@ -88,55 +89,11 @@ class A2CMPTrainer(TrainingLoop):
         if resume and (self.run_dir / "checkpoints" / "last.safetensors").is_file():
             self._load(self.run_dir / "checkpoints" / "last.safetensors")
         elif self.ac.init_from:
-            self._warm_start(start or self._warm_start_source())
+            src = start or warm_start_source(cfg)
+            self.il_summary = copy_warm_start(src, self.learner, self.behaviour, self.ac.init_from)
+            self.stage = "rl"
         if self.stage == "il" and teacher is None:
             raise ValueError("A2CMP with imitation needs a trained DVL teacher (or set a2cmp.imitation=false)")
-
-    def _warm_start_source(self) -> A2CMPPolicy:
-        """The trained A2CMP that RL starts from (curriculum: e.g. 5 humans, then 10), checked.
-
-        The attention trunk reads any number of humans, so a model trained on a sparse crowd
-        is a sound start in a denser one; Table 1's MLP needs the same input size.
-        """
-        from crowdplan.errors import CrowdplanError
-        from crowdplan.policies.loading import load_policy
-
-        src, model = load_policy("a2cmp", self.ac.init_from), self.ac.init_from
-        meta, actions = src.checkpoint_meta, ActionSet(self.cfg.actions, self.cfg.sim)
-        same = (
-            (meta.get("encoder") or "mlp") == self.ac.encoder
-            and tuple(meta["hidden_sizes"]) == tuple(self.ac.hidden_sizes)
-            and src.actions.n == actions.n
-            and src.actions.kinematics == actions.kinematics
-            and (self.ac.encoder == "attention" or meta["input_dim"] == joint_state_dim(self.cfg.sim.n_humans))
-        )
-        if not same:
-            raise CrowdplanError(
-                f"a2cmp.init_from={model!r} is a different network from this run's; train the warm start "
-                "with the same a2cmp.encoder, a2cmp.hidden_sizes, actions and kinematics"
-            )
-        return src
-
-    def _warm_start(self, src: A2CMPPolicy) -> None:
-        """Copy the start's weights into both networks; RL begins at once, with no imitation."""
-        from crowdplan.errors import CrowdplanError
-
-        try:
-            self.learner.load_state_dict(src.net.state_dict())
-        except RuntimeError as err:
-            raise CrowdplanError(
-                f"a2cmp.init_from={self.ac.init_from!r}: {str(err).splitlines()[0]}; use a start with the same "
-                "attention sizes"
-            ) from None
-        self.behaviour.load_state_dict(self.learner.state_dict())
-        self.stage = "rl"
-        meta = src.checkpoint_meta
-        self.il_summary = {
-            "warm_start": str(self.ac.init_from),
-            "source_episode": meta.get("episode"),
-            "source_humans": _source_humans(meta),
-            "source_validation": meta.get("best_validation"),
-        }
 
     def _encode(self, robot, humans):
         return joint_state(robot, humans, self.ac.frame)
@@ -312,9 +269,3 @@ class A2CMPTrainer(TrainingLoop):
         self.episode, self.stage, self.best = meta["episode"], meta["stage"], meta["best_validation"]
         self.elapsed_s, self.il_summary = meta.get("elapsed_s", 0.0), meta.get("il_summary")
 
-
-def _source_humans(meta: dict) -> int:
-    """The crowd size a checkpoint was trained on (its config already passed ``load_policy``)."""
-    from crowdplan.config.legacy import config_from_stored_toml
-
-    return config_from_stored_toml(meta["config_toml"]).sim.n_humans
