@@ -16,7 +16,7 @@ from crowdplan import types as T
 from crowdplan.envs.actions import ActionSet
 from crowdplan.policies.base import Observation, PolicyOutput, check_crowd_size, nearest_humans
 from crowdplan.policies.features import goal_angle, joint_state, joint_state_row, nearest_first
-from crowdplan.policies.networks import ActorCritic
+from crowdplan.policies.networks import ActorCritic, NumpyForward
 from crowdplan.sim.geometry import rotate_vectors
 
 
@@ -60,35 +60,17 @@ class A2CMPPolicy:
         self.mode = mode
         # Attention trunks read any crowd size; Table 1's MLP reads exactly the one it was trained on.
         self.n_humans = None if net.crowd_size_free else (net.input_dim - T.ROBOT_DIM) // T.HUMAN_DIM
-        self._frozen: list[np.ndarray] | None = None
-        self._frozen_fn = None  # numpy forward of a frozen attention trunk
+        self._frozen_fn: NumpyForward | None = None  # numpy forward of a frozen network
         self._last_attention: np.ndarray | None = None
         self.crowd = crowd  # "nearest": a fixed-input network reads the nearest n_humans of a larger crowd
 
     def freeze(self) -> A2CMPPolicy:
         """Act from a numpy copy of the weights (for trained models that no longer change).
 
-        At batch size 1 PyTorch's per-call overhead is most of a decision's cost; the
-        same four matrix products in numpy take a fraction of it. Attention trunks use
-        their own numpy forward (:meth:`AttentionActorCritic.numpy_forward`).
+        At batch size 1 PyTorch's per-call overhead is most of a decision's cost; every
+        network gives its numpy twin (``numpy_forward``), built from its own torch layers.
         """
-        n = self.net
-        if not isinstance(n, ActorCritic):
-            self._frozen_fn = n.numpy_forward()
-            return self
-        self._frozen = [
-            p.detach().numpy().astype(np.float32).T.copy() if p.dim() == 2 else p.detach().numpy().astype(np.float32)
-            for p in (
-                n.linear1.weight,
-                n.linear1.bias,
-                n.linear2.weight,
-                n.linear2.bias,
-                n.actor.weight,
-                n.actor.bias,
-                n.critic.weight,
-                n.critic.bias,
-            )
-        ]
+        self._frozen_fn = self.net.numpy_forward()
         return self
 
     def distribution(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
@@ -103,10 +85,6 @@ class A2CMPPolicy:
         if self._frozen_fn is not None:
             logits, value, self._last_attention = self._frozen_fn(x)
             return _softmax(logits), value.astype(np.float64)
-        if self._frozen is not None:
-            w1, b1, w2, b2, wa, ba, wc, bc = self._frozen
-            z = np.maximum(np.maximum(x @ w1 + b1, 0.0) @ w2 + b2, 0.0)
-            return _softmax(z @ wa + ba), (z @ wc + bc)[:, 0].astype(np.float64)
         x = torch.from_numpy(x)
         with torch.inference_mode():
             logits, value = self.net(x)
@@ -130,7 +108,7 @@ class A2CMPPolicy:
         frame = self.frame_angle(obs.robot)
         vel = self.to_world(self.actions.to_velocity(idx, obs.robot[:, T.R_VPREF]), robot=None, angle=frame)
         extras = {"action_probs": probs, "value": value, "action_frame_rad": frame}
-        att = self.attention(obs) if self._frozen is None else None
+        att = self.attention(obs)
         if att is not None:
             extras["attention"] = att
         return PolicyOutput(velocities=vel, action_index=idx, extras=extras)

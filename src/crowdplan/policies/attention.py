@@ -22,6 +22,7 @@ import torch
 from torch import nn
 
 from crowdplan import types as T
+from crowdplan.policies.networks import numpy_linear
 
 
 def _mlp(sizes: tuple[int, ...], last_relu: bool) -> nn.Sequential:
@@ -104,8 +105,7 @@ class AttentionActorCritic(nn.Module):
             for i, m in enumerate(mods):
                 if isinstance(m, nn.Linear):
                     relu = i + 1 < len(mods) and isinstance(mods[i + 1], nn.ReLU)
-                    w = m.weight.detach().numpy().astype(np.float32).T.copy()
-                    out.append((w, m.bias.detach().numpy().astype(np.float32), relu))
+                    out.append((*numpy_linear(m), relu))
             return out
 
         def run(ls, h):
@@ -116,10 +116,7 @@ class AttentionActorCritic(nn.Module):
             return h
 
         embed, score, feature = layers(self.embed), layers(self.score), layers(self.feature)
-        head = [
-            (m.weight.detach().numpy().astype(np.float32).T.copy(), m.bias.detach().numpy().astype(np.float32))
-            for m in (self.linear1, self.linear2, self.actor, self.critic)
-        ]
+        head = [numpy_linear(m) for m in (self.linear1, self.linear2, self.actor, self.critic)]
         n_feat = self.feature_sizes[-1]
 
         def forward(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

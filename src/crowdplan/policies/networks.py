@@ -2,8 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
+import numpy as np
 import torch
 from torch import nn
+
+NumpyForward = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray | None]]
+
+
+def numpy_linear(layer: nn.Linear) -> tuple[np.ndarray, np.ndarray]:
+    """A float32 copy of a linear layer for numpy inference: W transposed to (in, out), and b."""
+    return layer.weight.detach().numpy().astype(np.float32).T.copy(), layer.bias.detach().numpy().astype(np.float32)
 
 
 class ActorCritic(nn.Module):
@@ -30,6 +40,21 @@ class ActorCritic(nn.Module):
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         z = torch.relu(self.linear2(torch.relu(self.linear1(x))))
         return self.actor(z), self.critic(z).squeeze(-1)
+
+    def numpy_forward(self) -> NumpyForward:
+        """A float32 numpy copy of :meth:`forward`: ``f(x) -> (logits, values, None)`` (no attention).
+
+        At batch size 1 PyTorch's per-call overhead is most of a decision's cost; the same
+        four matrix products in numpy take a fraction of it.
+        """
+        layers = (self.linear1, self.linear2, self.actor, self.critic)
+        (w1, b1), (w2, b2), (wa, ba), (wc, bc) = map(numpy_linear, layers)
+
+        def forward(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, None]:
+            z = np.maximum(np.maximum(x @ w1 + b1, 0.0) @ w2 + b2, 0.0)
+            return z @ wa + ba, (z @ wc + bc)[:, 0], None
+
+        return forward
 
 
 def build_network(
