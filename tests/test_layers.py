@@ -12,9 +12,9 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 # Lowest first. A module belongs to the longest prefix that names it.
 LAYERS = [
     ("crowdplan", "crowdplan.errors", "crowdplan.types"),
-    # Pure checkpoint I/O (safetensors + JSON, imports only crowdplan.errors); the policies layer reads it.
-    ("crowdplan.training.checkpoint",),
     ("crowdplan.config",),
+    # Pure checkpoint I/O (safetensors + JSON, and config's size limits); the policies layer reads it.
+    ("crowdplan.training.checkpoint",),
     ("crowdplan.sim",),
     ("crowdplan.scenarios",),
     ("crowdplan.envs",),

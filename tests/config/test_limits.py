@@ -2,12 +2,11 @@
 
 import dataclasses
 import math
-import tomllib
 import typing
 
 import pytest
 
-from crowdplan.config import Config, ConfigError, DVLConfig, SimConfig, config_from_dict, load_config
+from crowdplan.config import Config, ConfigError, DVLConfig, SimConfig, load_config
 from crowdplan.config.limits import BUDGET_SECTIONS, BUDGETS, MAX_STEPS_PER_EPISODE, RANGES, ConfigValueError
 from crowdplan.errors import CrowdplanError
 from crowdplan.training.checkpoint import WEIGHTS_DIR, load_checkpoint
@@ -117,7 +116,9 @@ def test_every_range_names_a_real_key():
 def test_presets_and_shipped_weights_configs_lie_within_the_bounds():
     from importlib.resources import files
 
-    for name in ("quick", "table2"):
+    from crowdplan.config.legacy import config_from_stored_toml
+
+    for name in ("quick", "table2", "paper"):
         load_config(files("crowdplan") / "configs" / f"{name}.toml")
     for path in sorted(WEIGHTS_DIR.glob("*.safetensors")):
-        config_from_dict(tomllib.loads(load_checkpoint(path)[1]["config_toml"]))
+        config_from_stored_toml(load_checkpoint(path)[1]["config_toml"])

@@ -7,7 +7,8 @@ import torch
 from safetensors import safe_open
 from safetensors.torch import save_file
 
-from crowdplan.training.checkpoint import WEIGHTS_DIR, CheckpointError, load_checkpoint, load_policy
+from crowdplan.policies.loading import load_policy
+from crowdplan.training.checkpoint import WEIGHTS_DIR, CheckpointError, load_checkpoint
 
 
 def _shipped(name: str) -> tuple[dict[str, torch.Tensor], dict[str, str]]:

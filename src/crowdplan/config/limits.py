@@ -79,16 +79,11 @@ BUDGETS: dict[str, tuple[float, float]] = {
     "lr": (0.0, 100.0),
     "momentum": (0.0, 1.0),
     "ensemble": (1, 64),
-    "parallel_episodes": (1, 4_096),
     "batches_per_episode": (0, 100_000),
     "minibatches_per_episode": (0, 100_000),
     "target_update_episodes": (1, MAX_EPISODES),
     "sync_every_episodes": (1, MAX_EPISODES),
     "epsilon_decay_episodes": (0, MAX_EPISODES),
-    "weight_average_episodes": (0, MAX_EPISODES),
-    "dagger_rounds": (0, 10_000),
-    "dagger_episodes": (1, MAX_EPISODES),
-    "dagger_epochs": (1, 100_000),
 }
 BUDGET_SECTIONS = ("dvl", "a2cmp")
 
