@@ -10,7 +10,7 @@ import numpy as np
 from crowdplan.config import RewardConfig
 from crowdplan.envs.rewards import step_discount
 from crowdplan.rollout import EpisodeRecord
-from crowdplan.types import R_PX, R_PY, R_VPREF, Outcome
+from crowdplan.types import R_PX, R_PY, R_VPREF
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -52,23 +52,27 @@ def episode_row(rec: EpisodeRecord, reward_cfg: RewardConfig, discomfort_dist_m:
 
 def summarize(records: Sequence[EpisodeRecord], reward_cfg: RewardConfig, discomfort_dist_m: float) -> dict:
     """Success/collision/timeout rates, times and comfort over a set of episodes."""
-    n = len(records)
-    outcomes = [r.outcome for r in records]
-    n_succ = sum(o is Outcome.SUCCESS for o in outcomes)
-    succ = [r for r in records if r.outcome is Outcome.SUCCESS]
-    total_steps = sum(r.steps for r in records)
-    rows = [episode_row(r, reward_cfg, discomfort_dist_m) for r in records]
+    return summarize_rows([episode_row(r, reward_cfg, discomfort_dist_m) for r in records])
+
+
+def summarize_rows(rows: Sequence[dict]) -> dict:
+    """:func:`summarize` from per-episode rows alone, so evaluation shards need to send back only rows."""
+    n = len(rows)
+    outcomes = [row["outcome"] for row in rows]
+    n_succ = outcomes.count("success")
+    succ = [row for row in rows if row["outcome"] == "success"]
+    total_steps = sum(row["steps"] for row in rows)
     finite_sep = [row["min_separation_m"] for row in rows if math.isfinite(row["min_separation_m"])]
     lo, hi = wilson_interval(n_succ, n)
     return {
         "episodes": n,
         "success_rate": n_succ / n if n else 0.0,
         "success_ci95": [lo, hi],
-        "collision_rate": sum(o is Outcome.COLLISION for o in outcomes) / n if n else 0.0,
-        "timeout_rate": sum(o is Outcome.TIMEOUT for o in outcomes) / n if n else 0.0,
-        "nav_time_s": float(np.mean([r.time_s for r in succ])) if succ else math.nan,
+        "collision_rate": outcomes.count("collision") / n if n else 0.0,
+        "timeout_rate": outcomes.count("timeout") / n if n else 0.0,
+        "nav_time_s": float(np.mean([row["time_s"] for row in succ])) if succ else math.nan,
         "discomfort_frequency": sum(row["discomfort_steps"] for row in rows) / max(total_steps, 1),
         "mean_min_separation_m": float(np.mean(finite_sep)) if finite_sep else math.nan,
         "mean_return": float(np.mean([row["return"] for row in rows])) if rows else math.nan,
-        "path_length_m": float(np.mean([path_length(r) for r in succ])) if succ else math.nan,
+        "path_length_m": float(np.mean([row["path_length_m"] for row in succ])) if succ else math.nan,
     }

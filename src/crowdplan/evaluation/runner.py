@@ -22,6 +22,7 @@ class EvaluationResult:
     policy: str
     summary: dict
     records: list[EpisodeRecord]
+    stats: RolloutStats | None = None  # decision timing, so shards can be merged
 
 
 def evaluate(
@@ -32,8 +33,9 @@ def evaluate(
     batch_size: int = 1,
     seed: int = 0,
     progress: bool = False,
+    start: int = 0,
 ) -> EvaluationResult:
-    """Run cases ``0..episodes-1`` of a phase (test by default) and summarise them.
+    """Run cases ``start..start+episodes-1`` of a phase (test by default) and summarise them.
 
     Case ``i`` of the test phase is the same crowd for every policy. The decision
     time is wall-clock time inside ``policy.act`` per robot decision; with
@@ -56,7 +58,7 @@ def evaluate(
             records = run_episodes(
                 cfg,
                 policy,
-                cases_for(phase, n),
+                cases_for(phase, n, start),
                 np.random.default_rng(np.random.SeedSequence([7, seed])),
                 batch_size=batch_size,
                 on_episode=(lambda _rec: bar.update(1)) if bar is not None else None,
@@ -68,7 +70,7 @@ def evaluate(
     summary = summarize(records, cfg.reward, cfg.sim.discomfort_dist_m)
     summary["decision_time_ms"] = stats.seconds_per_decision * 1e3
     summary["phase"] = phase
-    return EvaluationResult(policy.name, summary, records)
+    return EvaluationResult(policy.name, summary, records, stats)
 
 
 def strict_json(value):

@@ -1,0 +1,101 @@
+"""Starting and stopping Ray, thread limits inside tasks, and the provenance every task records."""
+
+from __future__ import annotations
+
+import logging
+import os
+import platform
+import socket
+import subprocess
+from collections.abc import Iterator
+from contextlib import contextmanager
+from importlib import metadata
+from pathlib import Path
+
+from crowdplan.errors import CrowdplanError
+
+THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+class RayMissingError(CrowdplanError):
+    """Ray is needed but not installed."""
+
+
+def import_ray():
+    """The ``ray`` module, or a one-line error that names the extra to install."""
+    try:
+        import ray
+    except ImportError:
+        raise RayMissingError(
+            "this command runs on Ray, which is not installed; pip install 'crowdplan[ray]' (or use --serial)"
+        ) from None
+    return ray
+
+
+@contextmanager
+def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iterator[object]:
+    """Ray connected for the duration: a cluster at ``address``, else a local instance of ``num_cpus`` CPUs.
+
+    An instance that is already running in this process (a test fixture, a notebook) is used
+    as it is and left running.
+    """
+    ray = import_ray()
+    if ray.is_initialized():
+        yield ray
+        return
+    # Set before a worker imports numpy: one BLAS/OpenMP thread per one-CPU task.
+    env = {"runtime_env": {"env_vars": dict.fromkeys(THREAD_VARS, "1")}, "logging_level": logging.WARNING}
+    if address:
+        ray.init(address=address, log_to_driver=False, **env)
+    else:
+        ray.init(num_cpus=num_cpus or os.cpu_count() or 1, include_dashboard=False, log_to_driver=False, **env)
+    try:
+        yield ray
+    finally:
+        ray.shutdown()
+
+
+def limit_threads() -> None:
+    """Inside a task: one BLAS, OpenMP and torch thread, whatever the worker inherited."""
+    for var in THREAD_VARS:
+        os.environ[var] = "1"
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def _version(package: str) -> str | None:
+    try:
+        return metadata.version(package)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def git_commit() -> str | None:
+    """The commit of the crowdplan source tree when it is a git checkout, else None."""
+    src = Path(__file__).resolve().parents[3]
+    if not (src / ".git").exists():
+        return None
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(src), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10, check=False
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
+
+
+def provenance() -> dict:
+    """Versions, commit and host of the process that calls it."""
+    import crowdplan
+
+    return {
+        "crowdplan": crowdplan.__version__,
+        "git_commit": git_commit(),
+        "python": platform.python_version(),
+        **{name: _version(name) for name in ("torch", "numpy", "pyrvo", "ray")},
+        "host": socket.gethostname(),
+    }

@@ -1,0 +1,194 @@
+"""The sweep file: a grid over seeds and config overrides, read and checked before any work starts.
+
+Example (every key is optional except ``seeds``)::
+
+    config = "quick"                 # base settings: a preset name or a TOML path relative to this file
+    seeds = [0, 1, 2]
+    set = ["sim.n_humans=5"]         # overrides for every run
+    ablation = false                 # also train A2CMP without imitation (evaluated as a2cmp_noil)
+    retries = 3                      # Ray retries of a task whose worker died
+
+    [grid]                           # every combination is one variant, each trained with every seed
+    "sim.robot_visible" = [true, false]
+
+    [evaluate]
+    policies = ["orca", "dvl", "a2cmp"]
+    episodes = 500
+    phase = "test"
+    shards = 1                       # case ranges per policy, each its own task
+"""
+
+from __future__ import annotations
+
+import difflib
+import itertools
+import json
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from crowdplan.config import Config, load_config
+from crowdplan.errors import CrowdplanError
+
+TOP_KEYS = ("config", "seeds", "set", "ablation", "retries", "grid", "evaluate")
+EVAL_KEYS = ("policies", "episodes", "phase", "shards")
+# Evaluated policy -> the training stage whose run folder holds its model (None: nothing to train).
+POLICY_STAGE = {
+    "orca": None,
+    "straight": None,
+    "dvl": "dvl",
+    "a2cmp": "a2cmp",
+    "a2cmp_sampled": "a2cmp",
+    "a2cmp_noil": "a2cmp_noil",
+}
+
+
+class SweepSpecError(CrowdplanError):
+    """The sweep file is missing, malformed or asks for something impossible."""
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One combination of the grid: a folder name and its config overrides."""
+
+    name: str
+    overrides: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    config: Path | None
+    seeds: tuple[int, ...]
+    overrides: tuple[str, ...]
+    grid: tuple[tuple[str, tuple], ...]
+    ablation: bool
+    retries: int
+    policies: tuple[str, ...]
+    episodes: int
+    phase: str
+    shards: int
+    text: str  # the file as written, kept in the sweep folder so --resume can tell it has not changed
+
+    def variants(self) -> list[Variant]:
+        if not self.grid:
+            return [Variant("base", ())]
+        keys = [k for k, _ in self.grid]
+        out = []
+        for values in itertools.product(*(v for _, v in self.grid)):
+            overrides = tuple(f"{k}={json.dumps(v)}" for k, v in zip(keys, values, strict=True))
+            name = ",".join(
+                f"{k}={v if isinstance(v, str) else json.dumps(v)}" for k, v in zip(keys, values, strict=True)
+            )
+            out.append(Variant(name.replace("/", "_"), overrides))
+        return out
+
+    def run_config(self, variant: Variant, seed: int, stage: str = "dvl") -> Config:
+        """The resolved config of one training run (the ablation turns imitation off)."""
+        extra = ["a2cmp.imitation=false"] if stage == "a2cmp_noil" else []
+        return load_config(self.config, [*self.overrides, *variant.overrides, f"seed={seed}", *extra])
+
+    def stages(self) -> list[str]:
+        """The training stages the evaluated policies need, in dependency order."""
+        need = {POLICY_STAGE[p] for p in self.policies} - {None}
+        if "a2cmp" in need:
+            need.add("dvl")  # A2CMP imitates this seed's DVL
+        return [s for s in ("dvl", "a2cmp", "a2cmp_noil") if s in need]
+
+
+def _unknown(key: str, known: tuple[str, ...], where: str) -> SweepSpecError:
+    close = difflib.get_close_matches(key, known, n=1, cutoff=0.5)
+    hint = f"did you mean {close[0]!r}?" if close else f"known: {', '.join(known)}"
+    return SweepSpecError(f"unknown sweep key {where}{key!r} ({hint})")
+
+
+def _int_list(value, key: str, minimum: int) -> tuple[int, ...]:
+    if not isinstance(value, list) or not value or not all(type(v) is int and v >= minimum for v in value):
+        raise SweepSpecError(f"sweep key {key!r} must be a non-empty list of integers >= {minimum}, got {value!r}")
+    if len(set(value)) != len(value):
+        raise SweepSpecError(f"sweep key {key!r} lists a value twice: {value!r}")
+    return tuple(value)
+
+
+def _int(value, key: str, minimum: int) -> int:
+    if type(value) is not int or value < minimum:
+        raise SweepSpecError(f"sweep key {key!r} must be an integer >= {minimum}, got {value!r}")
+    return value
+
+
+def _base_config(value, sweep_file: Path) -> Path:
+    if not isinstance(value, str) or not value:
+        raise SweepSpecError(f"sweep key 'config' must be a preset name or a TOML path, got {value!r}")
+    path = sweep_file.parent / value
+    if path.is_file():
+        return path.resolve()
+    preset = resources.files("crowdplan") / "configs" / f"{value}.toml"
+    if "/" not in value and preset.is_file():
+        return Path(str(preset))
+    raise SweepSpecError(f"sweep key 'config': {value!r} is neither a file next to the sweep file nor a preset")
+
+
+def load_sweep(path: str | Path) -> SweepSpec:
+    """Read and check a sweep file, including every run's config, so mistakes surface before training."""
+    path = Path(path)
+    if not path.is_file():
+        raise SweepSpecError(f"sweep file {str(path)!r} does not exist")
+    text = path.read_text()
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise SweepSpecError(f"sweep file {str(path)!r} is not valid TOML: {err}") from None
+    return parse_sweep(data, path, text)
+
+
+def parse_sweep(data: dict, path: Path, text: str = "") -> SweepSpec:
+    for key in data:
+        if key not in TOP_KEYS:
+            raise _unknown(key, TOP_KEYS, "")
+    ev = data.get("evaluate", {})
+    if not isinstance(ev, dict):
+        raise SweepSpecError("sweep key 'evaluate' must be a table")
+    for key in ev:
+        if key not in EVAL_KEYS:
+            raise _unknown(key, EVAL_KEYS, "evaluate.")
+    if "seeds" not in data:
+        raise SweepSpecError("the sweep file names no seeds; add e.g. seeds = [0, 1]")
+    overrides = data.get("set", [])
+    if not isinstance(overrides, list) or not all(isinstance(o, str) for o in overrides):
+        raise SweepSpecError(f"sweep key 'set' must be a list of 'section.key=value' strings, got {overrides!r}")
+    grid = data.get("grid", {})
+    if not isinstance(grid, dict) or not all(isinstance(v, list) and v for v in grid.values()):
+        raise SweepSpecError("sweep key 'grid' must be a table of non-empty lists, e.g. \"sim.n_humans\" = [5, 10]")
+    policies = ev.get("policies", ["orca", "dvl", "a2cmp"])
+    if not isinstance(policies, list) or not policies:
+        raise SweepSpecError(f"sweep key 'evaluate.policies' must be a non-empty list, got {policies!r}")
+    for p in policies:
+        if p not in POLICY_STAGE:
+            raise SweepSpecError(f"sweep cannot evaluate policy {p!r}; choose from {', '.join(POLICY_STAGE)}")
+    ablation = data.get("ablation", False)
+    if not isinstance(ablation, bool):
+        raise SweepSpecError(f"sweep key 'ablation' must be true or false, got {ablation!r}")
+    if ablation and "a2cmp_noil" not in policies:
+        policies = [*policies, "a2cmp_noil"]
+    if "a2cmp_noil" in policies and not ablation:
+        raise SweepSpecError("evaluating 'a2cmp_noil' needs ablation = true in the sweep file")
+    phase = ev.get("phase", "test")
+    if phase not in ("test", "val"):
+        raise SweepSpecError(f"sweep key 'evaluate.phase' must be 'test' or 'val', got {phase!r}")
+    spec = SweepSpec(
+        config=_base_config(data["config"], path) if "config" in data else None,
+        seeds=_int_list(data["seeds"], "seeds", 0),
+        overrides=tuple(overrides),
+        grid=tuple((k, tuple(v)) for k, v in grid.items()),
+        ablation=ablation,
+        retries=_int(data.get("retries", 3), "retries", 0),
+        policies=tuple(dict.fromkeys(policies)),
+        episodes=_int(ev.get("episodes", 500), "evaluate.episodes", 1),
+        phase=phase,
+        shards=_int(ev.get("shards", 1), "evaluate.shards", 1),
+        text=text,
+    )
+    for variant in spec.variants():  # every run's config must load: one-line errors now, not hours later
+        for stage in spec.stages() or ["dvl"]:
+            spec.run_config(variant, spec.seeds[0], stage)
+    return spec
