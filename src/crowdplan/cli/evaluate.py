@@ -25,6 +25,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--batch", type=int_in(1, 4096), default=1,
                    help="episodes stepped at once (1 gives true per-step latency)")
+    p.add_argument("--start", type=int_in(0), default=0, help="first test case (cases START..START+EPISODES-1)")
+    p.add_argument(
+        "--workers", type=int_in(1, 1024), default=1,
+        help="split the cases into this many shards on Ray workers (crowdplan[ray])",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--csv", help="write one row per episode to this CSV file")
     p.add_argument("--records", help="save the episode records (.npz) for figures and animations")
@@ -43,15 +48,18 @@ def check_outputs(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from crowdplan.evaluation.runner import evaluate, strict_json, write_episode_csv
+    from crowdplan.distributed.evaluate import evaluate_cases
+    from crowdplan.evaluation.runner import strict_json, write_episode_csv
+    from crowdplan.evaluation.shards import PolicySpec
     from crowdplan.evaluation.table import table3
-    from crowdplan.policies.registry import make_policy
 
     check_outputs(args)
     cfg = config_from_args(args)
-    crowd = "nearest" if args.nearest_n else "exact"
-    policy = make_policy(args.policy, cfg, args.model, mode="sample" if args.sample else "greedy", crowd=crowd)
-    result = evaluate(cfg, policy, args.episodes, args.phase, batch_size=args.batch, progress=not args.json)
+    spec = PolicySpec(args.policy, args.model, "sample" if args.sample else "greedy", args.nearest_n)
+    result = evaluate_cases(
+        cfg, spec, args.episodes, args.phase, args.start, args.workers, args.batch, not args.json,
+        keep_records=bool(args.csv or args.records),
+    )
     # The summary is printed before any file is written: should a disk fill meanwhile, the results are still shown.
     if args.json:
         print(json.dumps(strict_json({"policy": args.policy, **result.summary}), indent=2, allow_nan=False))

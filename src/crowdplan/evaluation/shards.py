@@ -34,10 +34,7 @@ class PolicySpec:
     def build(self, cfg: Config):
         from crowdplan.policies.registry import make_policy
 
-        policy = make_policy(self.name, cfg, self.model, mode=self.mode)
-        if self.nearest and hasattr(policy, "crowd"):  # the same rule as `crowdplan evaluate --nearest-n`
-            policy.crowd = "nearest"
-        return policy
+        return make_policy(self.name, cfg, self.model, mode=self.mode, crowd="nearest" if self.nearest else "exact")
 
 
 @dataclass(frozen=True)
