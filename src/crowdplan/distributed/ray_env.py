@@ -7,6 +7,7 @@ import os
 import platform
 import socket
 import subprocess
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from importlib import metadata
@@ -88,6 +89,14 @@ def git_commit() -> str | None:
     return out.stdout.strip() or None
 
 
+def ray_node_id() -> str | None:
+    """The Ray node this process runs on, or None outside Ray (a serial sweep)."""
+    ray = sys.modules.get("ray")
+    if ray is None or not ray.is_initialized():
+        return None
+    return ray.get_runtime_context().get_node_id()
+
+
 def provenance() -> dict:
     """Versions, commit and host of the process that calls it."""
     import crowdplan
@@ -98,4 +107,5 @@ def provenance() -> dict:
         "python": platform.python_version(),
         **{name: _version(name) for name in ("torch", "numpy", "pyrvo", "ray")},
         "host": socket.gethostname(),
+        "ray_node": ray_node_id(),
     }
