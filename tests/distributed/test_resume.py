@@ -85,3 +85,30 @@ def test_without_ray_the_sweep_is_a_one_line_error_naming_the_extra(monkeypatch,
     assert not (tmp_path / "out").exists()
     assert main(["evaluate", "--episodes", "2", "--workers", "2"]) == 2
     assert "crowdplan[ray]" in _err_line(capsys)
+
+
+ORCA_ONLY = """
+seeds = [0, 1]
+[evaluate]
+policies = ["orca"]
+episodes = 2
+"""
+
+
+def test_a_sweep_with_nothing_to_train_and_a_relative_out(tmp_path, monkeypatch, capsys):
+    spec_file = write_spec(tmp_path, ORCA_ONLY, "orca.toml")
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", "orca.toml", "--serial"]) == 0  # default --out runs/orca
+    out = capsys.readouterr().out
+    assert "| base | orca | 2 |" in out and "[sweep] 5/5 done, 0 running, 0 waiting, 0 failed" in out
+    state = json.loads((tmp_path / "runs/orca/sweep.json").read_text())
+    assert set(state["tasks"]) == {
+        "base/seed0/eval_orca_0-1",
+        "base/seed1/eval_orca_0-1",
+        "base/seed0/merge",
+        "base/seed1/merge",
+        "aggregate",
+    }
+    # paths handed to tasks are absolute: workers on other nodes do not share this working directory
+    assert Path(state["tasks"]["aggregate"]["result"]["results_md"]).is_absolute()
+    assert spec_file.is_file()

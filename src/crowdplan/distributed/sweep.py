@@ -135,7 +135,7 @@ def run_sweep(
     say: Callable[[str], None] | None = None,
 ) -> dict:
     """Run every unfinished task of the sweep; returns the result of the aggregate task."""
-    root = Path(root)
+    root = Path(root).resolve()  # workers need not share the driver's working directory
     state = SweepState(root, spec, resume)
     write_run_configs(spec, root)
     nodes = build_graph(spec, root)
