@@ -112,3 +112,19 @@ def test_a_sweep_with_nothing_to_train_and_a_relative_out(tmp_path, monkeypatch,
     # paths handed to tasks are absolute: workers on other nodes do not share this working directory
     assert Path(state["tasks"]["aggregate"]["result"]["results_md"]).is_absolute()
     assert spec_file.is_file()
+
+
+def test_bad_arguments_are_one_line_errors(tmp_path, capsys):
+    spec_file = write_spec(tmp_path, ORCA_ONLY, "orca.toml")
+    out = str(tmp_path / "out")
+    for extra, message in [
+        (["--cpus", "0"], "--cpus must be 1 or more"),
+        (["--serial", "--address", "auto"], "--serial runs in this process"),
+        (["--address", "auto", "--cpus", "2"], "a cluster at --address"),
+        (["--address", "127.0.0.1:1"], "no Ray head answers at '127.0.0.1:1'"),
+        (["--address", "head:port"], "HOST:PORT"),
+    ]:
+        assert main(["sweep", str(spec_file), "--out", out, "--quiet", *extra]) == 2
+        assert message in _err_line(capsys)
+    assert main(["sweep", str(tmp_path / "nope.toml"), "--serial"]) == 2
+    assert "does not exist" in _err_line(capsys)

@@ -31,10 +31,14 @@ def run(args: argparse.Namespace) -> int:
         raise SweepError(f"--cpus must be 1 or more, got {args.cpus}")
     if args.serial and (args.address or args.cpus):
         raise SweepError("--serial runs in this process; drop --address and --cpus, or drop --serial")
+    if args.address and args.cpus:
+        raise SweepError("--cpus sizes a local Ray instance; a cluster at --address brings its own CPUs")
     if not args.serial:
-        from crowdplan.distributed.ray_env import import_ray
+        from crowdplan.distributed.ray_env import check_reachable, import_ray
 
         import_ray()  # before any folder is made: a missing extra is a one-line error
+        if args.address:
+            check_reachable(args.address)
     spec = load_sweep(args.sweep)
     out = Path(args.out or f"runs/{Path(args.sweep).stem}")
     say = None if args.quiet else (lambda msg: print(f"[sweep] {msg}", flush=True))

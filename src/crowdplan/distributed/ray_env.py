@@ -47,6 +47,7 @@ def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iter
     # Set before a worker imports numpy: one BLAS/OpenMP thread per one-CPU task.
     env = {"runtime_env": {"env_vars": dict.fromkeys(THREAD_VARS, "1")}, "logging_level": logging.WARNING}
     if address:
+        check_reachable(address)
         ray.init(address=address, log_to_driver=False, **env)
     else:
         ray.init(num_cpus=num_cpus or os.cpu_count() or 1, include_dashboard=False, log_to_driver=False, **env)
@@ -54,6 +55,22 @@ def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iter
         yield ray
     finally:
         ray.shutdown()
+
+
+def check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """A ``host:port`` head that does not answer is a one-line error (``ray.init`` would retry for minutes)."""
+    host, sep, port = address.rpartition(":")
+    if not sep or address == "auto" or "://" in address:
+        return  # "auto" reads the local cluster's address; ray:// has its own timeout
+    if not port.isdigit():
+        raise CrowdplanError(f"--address {address!r} is not of the form HOST:PORT, auto or ray://HOST:PORT")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as err:
+        raise CrowdplanError(
+            f"no Ray head answers at {address!r} ({err.strerror or err}); start one with `ray start --head` "
+            "or check --address"
+        ) from None
 
 
 def limit_threads() -> None:

@@ -9,6 +9,7 @@ died (``retries`` in the sweep file) and the retry continues the same way.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 import traceback
@@ -40,14 +41,18 @@ class SweepState:
                     "resume with that file (a copy is in sweep.toml) or start a new --out"
                 )
             self.doc = json.loads(self.path.read_text())
+        elif root.exists() and any(root.iterdir()):
+            raise SweepError(
+                f"sweep folder {str(root)!r} already exists; pass --resume to continue it or choose another --out"
+            )
         else:
-            if root.exists() and any(root.iterdir()):
-                raise SweepError(
-                    f"sweep folder {str(root)!r} already exists; pass --resume to continue it or choose another --out"
-                )
-            root.mkdir(parents=True, exist_ok=True)
-            (root / "sweep.toml").write_text(spec.text)
             self.doc = {"started": time.strftime("%Y-%m-%dT%H:%M:%S"), "tasks": {}, "drivers": []}
+        self.root, self.text = root, spec.text
+
+    def begin(self) -> None:
+        """Create the folder (checked in the constructor, written only once Ray is up) and log this driver."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        (self.root / "sweep.toml").write_text(self.text)
         self.doc["drivers"].append({"started": time.strftime("%Y-%m-%dT%H:%M:%S"), **provenance()})
         self.save()
 
@@ -136,17 +141,18 @@ def run_sweep(
 ) -> dict:
     """Run every unfinished task of the sweep; returns the result of the aggregate task."""
     root = Path(root).resolve()  # workers need not share the driver's working directory
-    state = SweepState(root, spec, resume)
-    write_run_configs(spec, root)
+    state = SweepState(root, spec, resume)  # folder checks first: no Ray start for a sweep that cannot run
     nodes = build_graph(spec, root)
     say = say or (lambda _msg: None)
-    skipped = [n.id for n in nodes if state.done(n.id)]
-    if skipped:
-        say(f"{len(skipped)} of {len(nodes)} tasks finished earlier; skipping them")
-    if serial:
-        _run_serial(nodes, state, Progress(nodes, state, 1, say))
-    else:
-        with ray_session(address, num_cpus) as ray:
+    with contextlib.nullcontext() if serial else ray_session(address, num_cpus) as ray:
+        state.begin()
+        write_run_configs(spec, root)
+        skipped = [n.id for n in nodes if state.done(n.id)]
+        if skipped:
+            say(f"{len(skipped)} of {len(nodes)} tasks finished earlier; skipping them")
+        if ray is None:
+            _run_serial(nodes, state, Progress(nodes, state, 1, say))
+        else:
             slots = int(ray.cluster_resources().get("CPU", 1))
             say(f"Ray: {slots} CPUs on {len(ray.nodes())} node(s)")
             _run_ray(ray, nodes, state, Progress(nodes, state, slots, say), spec.retries)
