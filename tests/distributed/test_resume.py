@@ -75,6 +75,11 @@ def test_resume_refuses_a_changed_sweep_file_and_a_foreign_folder(serial_sweep, 
     (tmp_path / "other").mkdir()
     assert main(["sweep", str(spec_file), "--out", str(tmp_path / "other"), "--serial", "--resume"]) == 2
     assert "no sweep.json" in _err_line(capsys)
+    (tmp_path / "other" / "sweep.toml").write_text(spec_file.read_text())
+    for damaged in ("{not json", "[]", '{"tasks": {}}'):
+        (tmp_path / "other" / "sweep.json").write_text(damaged)
+        assert main(["sweep", str(spec_file), "--out", str(tmp_path / "other"), "--serial", "--resume"]) == 2
+        assert "is damaged" in _err_line(capsys)
 
 
 def test_without_ray_the_sweep_is_a_one_line_error_naming_the_extra(monkeypatch, tmp_path, capsys):

@@ -35,12 +35,21 @@ class SweepState:
         if resume:
             if not self.path.is_file():
                 raise SweepError(f"cannot resume {str(root)!r}: it is not a sweep folder (no sweep.json)")
-            if (root / "sweep.toml").read_text() != spec.text:
+            stored = root / "sweep.toml"
+            if not stored.is_file() or stored.read_text() != spec.text:
                 raise SweepError(
                     f"the sweep file differs from the one {str(root)!r} was started with; "
                     "resume with that file (a copy is in sweep.toml) or start a new --out"
                 )
-            self.doc = json.loads(self.path.read_text())
+            try:
+                self.doc = json.loads(self.path.read_text())
+            except json.JSONDecodeError:
+                self.doc = None
+            if not isinstance(self.doc, dict) or not {"tasks", "drivers"} <= self.doc.keys():
+                raise SweepError(
+                    f"{str(self.path)!r} is damaged; start the sweep again in a new --out (finished run folders "
+                    "can be aggregated with `crowdplan aggregate`)"
+                )
         elif root.exists() and any(root.iterdir()):
             raise SweepError(
                 f"sweep folder {str(root)!r} already exists; pass --resume to continue it or choose another --out"
