@@ -29,7 +29,9 @@ def test_start_and_bad_shards(capsys, tmp_path):
     _, rows = _run(capsys, tmp_path, "--start", "7")
     assert [r["case"] for r in rows] == ["7", "8", "9", "10", "11"]
     for extra, message in [(["--workers", "0"], "--workers"), (["--start", "-2"], "--start")]:
-        assert main(["evaluate", "--episodes", "2", *extra]) == 2
+        with pytest.raises(SystemExit) as stop:
+            main(["evaluate", "--episodes", "2", *extra])
+        assert stop.value.code == 2
         err = capsys.readouterr().err
         assert message in err and err.count("\n") == 1
     assert main(["evaluate", "--policy", "a2cmp", "--sample", "--episodes", "2", "--workers", "2"]) == 2

@@ -16,6 +16,14 @@ from crowdplan.cli.main import main
 from .helpers import assert_same_checkpoints, assert_same_results, write_spec
 
 
+def _exit_status(argv):
+    """main()'s return value, or the status of argparse's exit for a malformed argument."""
+    try:
+        return main(argv)
+    except SystemExit as stop:
+        return stop.code
+
+
 def _err_line(capsys):
     err = capsys.readouterr().err.strip()
     assert err.startswith("crowdplan: error:") and "\n" not in err
@@ -123,13 +131,13 @@ def test_bad_arguments_are_one_line_errors(tmp_path, capsys):
     spec_file = write_spec(tmp_path, ORCA_ONLY, "orca.toml")
     out = str(tmp_path / "out")
     for extra, message in [
-        (["--cpus", "0"], "--cpus must be 1 or more"),
+        (["--cpus", "0"], "argument --cpus: expected a positive integer, got 0"),
         (["--serial", "--address", "auto"], "--serial runs in this process"),
         (["--address", "auto", "--cpus", "2"], "a cluster at --address"),
         (["--address", "127.0.0.1:1"], "no Ray head answers at '127.0.0.1:1'"),
         (["--address", "head:port"], "HOST:PORT"),
     ]:
-        assert main(["sweep", str(spec_file), "--out", out, "--quiet", *extra]) == 2
+        assert _exit_status(["sweep", str(spec_file), "--out", out, "--quiet", *extra]) == 2
         assert message in _err_line(capsys)
     assert main(["sweep", str(tmp_path / "nope.toml"), "--serial"]) == 2
     assert "does not exist" in _err_line(capsys)

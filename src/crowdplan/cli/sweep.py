@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from crowdplan.cli.common import int_in
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -17,7 +19,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--resume", action="store_true", help="continue a stopped sweep in --out; finished tasks are skipped"
     )
     p.add_argument("--address", help="Ray cluster to run on (e.g. ray://head:10001 or auto); default: start one here")
-    p.add_argument("--cpus", type=int, help="CPUs of the local Ray instance (default: all cores)")
+    p.add_argument("--cpus", type=int_in(1, 4096), help="CPUs of the local Ray instance (default: all cores)")
     p.add_argument("--serial", action="store_true", help="run the tasks one after another in this process (no Ray)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=run)
@@ -27,8 +29,6 @@ def run(args: argparse.Namespace) -> int:
     from crowdplan.distributed.spec import load_sweep
     from crowdplan.distributed.sweep import SweepError, run_sweep
 
-    if args.cpus is not None and args.cpus < 1:
-        raise SweepError(f"--cpus must be 1 or more, got {args.cpus}")
     if args.serial and (args.address or args.cpus):
         raise SweepError("--serial runs in this process; drop --address and --cpus, or drop --serial")
     if args.address and args.cpus:
