@@ -24,6 +24,7 @@ LAYERS = [
     ("crowdplan.training",),
     ("crowdplan.visualization",),
     ("crowdplan.pipeline",),
+    ("crowdplan.distributed",),  # sweeps and sharded evaluation run the trainers and the evaluation
     ("crowdplan.cli",),
 ]
 

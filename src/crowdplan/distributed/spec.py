@@ -25,7 +25,6 @@ import itertools
 import json
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 from crowdplan.config import Config, load_config
@@ -122,9 +121,13 @@ def _base_config(value, sweep_file: Path) -> Path:
     path = sweep_file.parent / value
     if path.is_file():
         return path.resolve()
-    preset = resources.files("crowdplan") / "configs" / f"{value}.toml"
-    if "/" not in value and preset.is_file():
-        return Path(str(preset))
+    if Path(value).name == value and not Path(value).suffix:
+        from crowdplan.config.presets import PresetError, resolve_config_path
+
+        try:
+            return resolve_config_path(value)
+        except PresetError:
+            pass
     raise SweepSpecError(f"sweep key 'config': {value!r} is neither a file next to the sweep file nor a preset")
 
 

@@ -42,9 +42,9 @@ def _note_attempt(payload: dict) -> int:
 
 def train_task(payload: dict, *deps: dict) -> dict:
     """Train one DVL or A2CMP run, resuming a partial run from its last checkpoint."""
-    from crowdplan.cli.train import train
+    from crowdplan.pipeline import run_status
     from crowdplan.training.checkpoint import load_checkpoint
-    from crowdplan.training.reproduce import run_status
+    from crowdplan.training.train import train
 
     attempt = _note_attempt(payload)
     run_dir = Path(payload["run_dir"])
