@@ -82,6 +82,12 @@ class ActionSet:
         """World-frame velocity (B, 2) of action indices whose frame is rotated by ``angle`` (B,)."""
         return rotate_vectors(self.to_velocity(index, v_pref), angle)
 
+    def env_velocity(self, index, v_pref, robot_theta) -> np.ndarray:
+        """World-frame velocity (B, 2) that the env gives action indices (B,): turns from the heading for a unicycle."""
+        if self.relative:
+            return self.world_velocity(index, v_pref, robot_theta)
+        return self.to_velocity(index, v_pref)
+
     def nearest(self, velocities: np.ndarray, v_pref: float | np.ndarray = 1.0) -> np.ndarray:
         """Index of the action closest to each velocity (..., 2): labels for imitating another policy."""
         v = np.asarray(velocities, dtype=float) / np.asarray(v_pref, dtype=float)[..., None]

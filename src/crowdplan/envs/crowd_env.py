@@ -102,11 +102,7 @@ def advance(world: CrowdWorld, action_set: ActionSet, cfg: Config, indices: np.n
         (events, reward terms {name: (B,)}, rewards (B,), outcome values (B,)).
     """
     st = world.state
-    if action_set.relative:  # a unicycle's actions are turns from its heading
-        vel = action_set.world_velocity(indices, st.robot_v_pref, st.robot_theta)
-    else:
-        vel = action_set.to_velocity(indices, st.robot_v_pref)
-    events = world.step(vel)
+    events = world.step(action_set.env_velocity(indices, st.robot_v_pref, st.robot_theta))
     s = cfg.sim
     terms = reward_terms(
         cfg.reward,

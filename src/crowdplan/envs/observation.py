@@ -71,8 +71,16 @@ def observation_space(kind: str, cfg: SimConfig) -> spaces.Space:
 
 def encode(state: CrowdState, kind: str) -> np.ndarray | dict[str, np.ndarray]:
     """Observations of all B episodes: (B, 9 + 5N) for flat, a dict of (B, ...) arrays for structured."""
-    robot = state.robot_full().astype(np.float32)
-    humans = state.humans_observable().astype(np.float32)
+    return encode_arrays(state.robot_full(), state.humans_observable(), kind)
+
+
+def encode_arrays(robot: np.ndarray, humans: np.ndarray, kind: str) -> np.ndarray | dict[str, np.ndarray]:
+    """:func:`encode` from robot full states (B, 9) and human observable states (B, N, 5).
+
+    A policy that was trained on the env sees the same numbers through this at evaluation.
+    """
+    robot = np.asarray(robot, dtype=np.float32)
+    humans = np.asarray(humans, dtype=np.float32)
     if kind == FLAT:
         return np.concatenate([robot, humans.reshape(humans.shape[0], -1)], axis=1)
     return {"robot": robot, "humans": humans, "mask": np.ones(humans.shape[:2], dtype=np.float32)}

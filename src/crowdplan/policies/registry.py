@@ -24,10 +24,17 @@ def make_policy(
         name: one of :data:`POLICY_NAMES`.
         cfg: configuration (ORCA settings for ``orca``; network settings come from the checkpoint).
         model: run folder or checkpoint file; the shipped weights when None.
-        mode: ``greedy`` or ``sample`` (A2CMP only).
+        mode: ``greedy`` or ``sample`` (A2CMP and SB3 models).
         label: the learned policy's name in results (``name`` by default).
         crowd: ``nearest`` lets a fixed-input DVL or A2CMP read the nearest humans of a larger crowd.
+
+    ``module:factory``, ``path/to/file.py:factory`` and ``sb3:model.zip`` load plug-ins
+    (:mod:`crowdplan.policies.plugins`).
     """
+    from crowdplan.policies.plugins import is_plugin, load_plugin
+
+    if is_plugin(name):
+        return load_plugin(name, cfg, model, mode)
     if name == "orca":
         from crowdplan.policies.orca import OrcaPolicy
 
@@ -45,7 +52,10 @@ def make_policy(
         if name == "sarl" and not policy.crowd_size_free:
             raise CrowdplanError(f"model {str(model)!r} is a DVL with an MLP value; use --policy dvl for it")
         return _check_kinematics(policy, cfg, model)
-    raise CrowdplanError(f"unknown policy {name!r}; choose one of {', '.join(POLICY_NAMES)}")
+    raise CrowdplanError(
+        f"unknown policy {name!r}; choose one of {', '.join(POLICY_NAMES)}, "
+        "or a plug-in module:factory or sb3:model.zip"
+    )
 
 
 def shipped_weights(name: str, cfg: Config) -> Path:
