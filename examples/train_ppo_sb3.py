@@ -2,7 +2,8 @@
 
     pip install "stable-baselines3==2.9.2"     # or: pip install -e ".[sb3]"
     python examples/train_ppo_sb3.py                       # a tiny smoke-sized run (2048 steps)
-    python examples/train_ppo_sb3.py --timesteps 2000000 --n-envs 8 --out runs/ppo.zip
+    python examples/train_ppo_sb3.py --timesteps 2000000 --n-envs 16 --out runs/ppo.zip
+    crowdplan evaluate --policy sb3:runs/ppo.zip                # score the saved model like any policy
 
 PPO from scratch on this sparse reward needs millions of steps; the paper's methods
 start from ORCA demonstrations instead (``crowdplan train``). The discount is the
@@ -25,7 +26,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     p.add_argument("--env-id", default="crowdplan/CircleCrossing-v0", choices=sorted(crowdplan.envs.ENV_IDS))
     p.add_argument("--timesteps", type=int, default=2048, help="training budget in env steps (default: tiny)")
-    p.add_argument("--n-envs", type=int, default=1, help="parallel envs (SB3's DummyVecEnv)")
+    p.add_argument("--n-envs", type=int, default=1, help="parallel envs")
+    p.add_argument("--vec", default="crowdplan", choices=("crowdplan", "dummy"),
+                   help="crowdplan: one batched world (CrowdNavSB3VecEnv); dummy: SB3's DummyVecEnv of single envs")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
     p.add_argument("--observation", default="flat", choices=("flat", "structured"))
@@ -44,8 +47,18 @@ def main(argv=None) -> dict:
         raise SystemExit('this example needs Stable-Baselines3: pip install "stable-baselines3==2.9.2"') from None
     args = parse_args(argv)
     env_kwargs = {"overrides": args.overrides, "observation": args.observation, "phase": "train"}
-    venv = make_vec_env(args.env_id, n_envs=args.n_envs, seed=args.seed, env_kwargs=env_kwargs)
-    cfg = venv.envs[0].unwrapped.cfg
+    if args.vec == "crowdplan":  # the batched world: same episodes as DummyVecEnv, several times the steps/s
+        from stable_baselines3.common.vec_env import VecMonitor
+
+        from crowdplan.envs.sb3_vec_env import CrowdNavSB3VecEnv
+
+        scenario = crowdplan.envs.ENV_IDS[args.env_id]
+        venv = VecMonitor(CrowdNavSB3VecEnv(args.n_envs, scenario=scenario, **env_kwargs))
+        venv.seed(args.seed)
+        cfg = venv.unwrapped.cfg
+    else:
+        venv = make_vec_env(args.env_id, n_envs=args.n_envs, seed=args.seed, env_kwargs=env_kwargs)
+        cfg = venv.envs[0].unwrapped.cfg
     gamma = float(step_discount(cfg.reward, cfg.sim.time_step_s, cfg.sim.robot_v_pref))
     n_steps = max(64, min(2048, args.timesteps // args.n_envs))  # one rollout at least, even for a tiny budget
     model = PPO(

@@ -33,3 +33,15 @@ def test_example_trains_ppo_on_a_tiny_budget(capsys):
     rates = [result[k] for k in ("success_rate", "collision_rate", "timeout_rate")]
     assert sum(rates) == pytest.approx(1.0)
     assert "2 test cases" in capsys.readouterr().out
+
+
+def test_example_trains_the_same_on_the_adapter_as_on_dummy_vec_env():
+    """--vec crowdplan (the default) only changes speed: the same seed gives the same model."""
+    spec = importlib.util.spec_from_file_location("train_ppo_sb3", EXAMPLE)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    common = ["--timesteps", "128", "--n-envs", "2", "--eval-episodes", "2", "--set", "sim.n_humans=2"]
+    models = [example.main(common + ["--vec", vec])["model"] for vec in ("crowdplan", "dummy")]
+    ours, theirs = (m.policy.state_dict() for m in models)
+    for key, value in ours.items():
+        assert (value == theirs[key]).all(), key

@@ -14,7 +14,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--policy",
         default="orca",
-        help="orca, dvl, sarl, a2cmp, a2cmp_attention or straight (a baseline that ignores the crowd)",
+        help="orca, dvl, sarl, a2cmp, a2cmp_attention, straight (a baseline that ignores the crowd), "
+        "a plug-in module:factory or file.py:factory, or sb3:model.zip (docs/plugins.md)",
     )
     p.add_argument("--model", help="run folder, checkpoint or name of shipped weights (default: the shipped weights)")
     p.add_argument("--episodes", type=positive_int, help="number of test cases (default 500)")

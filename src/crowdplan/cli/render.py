@@ -23,7 +23,10 @@ from crowdplan.errors import CrowdplanError
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("render", help="draw trajectories (paper Fig. 5), scenarios (Figs. 1, 3) or animations")
     p.add_argument(
-        "--policy", default="orca", help="orca, dvl, sarl, a2cmp, a2cmp_attention or straight (ignored with --records)"
+        "--policy",
+        default="orca",
+        help="orca, dvl, sarl, a2cmp, a2cmp_attention, straight, module:factory, file.py:factory or sb3:model.zip "
+        "(ignored with --records)",
     )
     p.add_argument("--model", help="run folder, checkpoint or name of shipped weights (default: the shipped weights)")
     which = p.add_mutually_exclusive_group()
