@@ -1,6 +1,6 @@
 """A plug-in policy: head for the goal, slowing down near people (holonomic robot).
 
-    crowdplan evaluate --policy examples/my_policy.py:make --episodes 20
+crowdplan evaluate --policy examples/my_policy.py:make --episodes 20
 """
 
 import numpy as np

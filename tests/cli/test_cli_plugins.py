@@ -29,3 +29,10 @@ def test_plugin_errors_exit_2_in_one_line(tmp_path, capsys):
         assert main(["evaluate", "--policy", spec, "--episodes", "1"]) == 2
         err = capsys.readouterr().err
         assert err.startswith("crowdplan: error: ") and err.count("\n") == 1, err
+
+
+def test_docs_show_the_example_verbatim():
+    docs = (EXAMPLE.parents[1] / "docs" / "plugins.md").read_text()
+    snippet = docs.split("```python\n", 1)[1].split("```", 1)[0]
+    assert snippet.strip() in EXAMPLE.read_text()
+    assert len(snippet.strip().splitlines()) <= 30

@@ -125,4 +125,3 @@ def test_check_policy_accepts_any_object_with_the_protocol():
 def test_sb3_spec_rejects_model_flag():
     with pytest.raises(CrowdplanError, match="drop --model"):
         load_plugin("sb3:model.zip", Config(), model="other.zip")
-

@@ -122,4 +122,3 @@ def test_cli_reports_a_bad_zip_in_one_line(tmp_path, capsys):
     assert main(["evaluate", "--policy", f"sb3:{junk}", "--episodes", "1"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("crowdplan: error: ") and err.count("\n") == 1
-

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
+from crowdplan.envs.rewards import TERMS
 from crowdplan.envs.vector_env import CrowdNavVectorEnv
 from crowdplan.errors import CrowdplanError
 from crowdplan.types import Outcome
@@ -58,7 +59,7 @@ class CrowdNavSB3VecEnv(VecEnv):
         if unknown:
             raise CrowdplanError(f"unknown reset option(s) {unknown}; the only option is 'case'")
         obs, info = self.venv.reset(seed=list(self._seeds), options={"cases": cases})
-        self.reset_infos = [self._info(info, i) for i in range(self.num_envs)]
+        self.reset_infos = self._infos(info)
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -72,25 +73,32 @@ class CrowdNavSB3VecEnv(VecEnv):
         obs, reward, terminated, truncated, info = self.venv.step(self._actions)
         self._actions = None
         done = terminated | truncated
-        infos = [self._info(info, i) for i in range(self.num_envs)]
-        for i in np.flatnonzero(done).tolist():
-            last = self._info(info["final_info"], i)
-            last["terminal_observation"] = info["final_obs"][i]
-            last["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
-            last["is_success"] = last["outcome"] == Outcome.SUCCESS
-            infos[i] = last
-            self.reset_infos[i] = self._info(info, i)
+        infos = self._infos(info)
+        if done.any():
+            final = self._infos(info["final_info"])
+            for i in np.flatnonzero(done).tolist():
+                self.reset_infos[i] = infos[i]
+                last = infos[i] = final[i]
+                last["terminal_observation"] = info["final_obs"][i]
+                last["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+                last["is_success"] = last["outcome"] == Outcome.SUCCESS
         return obs, reward.astype(np.float32), done, infos
 
     @staticmethod
-    def _info(info: dict[str, Any], i: int) -> dict[str, Any]:
-        """Sub-env i's info in the single env's form (plain floats, an :class:`Outcome`)."""
-        return {
-            "outcome": Outcome(int(info["outcome"][i])),
-            "reward_terms": {k: float(v[i]) for k, v in info["reward_terms"].items() if not k.startswith("_")},
-            "min_separation_m": float(info["min_separation_m"][i]),
-            "time_s": float(info["time_s"][i]),
-        }
+    def _infos(info: dict[str, Any]) -> list[dict[str, Any]]:
+        """Each sub-env's info in the single env's form (plain floats, an :class:`Outcome`)."""
+        outcome = [Outcome(o) for o in info["outcome"].tolist()]
+        terms = {k: info["reward_terms"][k].tolist() for k in TERMS}
+        sep, time_s = info["min_separation_m"].tolist(), info["time_s"].tolist()
+        return [
+            {
+                "outcome": outcome[i],
+                "reward_terms": {k: v[i] for k, v in terms.items()},
+                "min_separation_m": sep[i],
+                "time_s": time_s[i],
+            }
+            for i in range(len(outcome))
+        ]
 
     def close(self) -> None:
         self.venv.close()
@@ -111,4 +119,3 @@ class CrowdNavSB3VecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
         return [False] * len(list(self._get_indices(indices)))
-

@@ -87,7 +87,9 @@ def _import(module_name: str, spec: str):
             loader_spec.loader.exec_module(module)
         except Exception as e:
             sys.modules.pop(name, None)
-            raise CrowdplanError(f"--policy {spec!r}: importing {path} failed: {type(e).__name__}: {_one_line(e)}") from e
+            raise CrowdplanError(
+                f"--policy {spec!r}: importing {path} failed: {type(e).__name__}: {_one_line(e)}"
+            ) from e
         return module
     try:
         return importlib.import_module(module_name)
@@ -98,7 +100,9 @@ def _import(module_name: str, spec: str):
             ) from e
         raise CrowdplanError(f"--policy {spec!r}: importing {module_name} failed: {_one_line(e)}") from e
     except Exception as e:
-        raise CrowdplanError(f"--policy {spec!r}: importing {module_name} failed: {type(e).__name__}: {_one_line(e)}") from e
+        raise CrowdplanError(
+            f"--policy {spec!r}: importing {module_name} failed: {type(e).__name__}: {_one_line(e)}"
+        ) from e
 
 
 def _one_line(e: BaseException) -> str:

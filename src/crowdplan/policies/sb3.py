@@ -65,8 +65,10 @@ def load_sb3_policy(path: str, cfg: Config, mode: str = "greedy") -> SB3Policy:
     try:
         model = algo.load(file, device="cpu")
     except Exception as e:
-        raise CrowdplanError(f"{path!r} is not a loadable {algo.__name__} model ({type(e).__name__}); "
-                             "give the .zip that model.save() wrote") from e
+        raise CrowdplanError(
+            f"{path!r} is not a loadable {algo.__name__} model ({type(e).__name__}); "
+            "give the .zip that model.save() wrote"
+        ) from e
     kind = STRUCTURED if isinstance(model.observation_space, spaces.Dict) else FLAT
     expected = observation_space(kind, cfg.sim)
     if _shapes(model.observation_space) != _shapes(expected):
@@ -99,7 +101,8 @@ def _algorithm(file: Path):
         with zipfile.ZipFile(file) as z:
             data = json.loads(z.read("data"))
     except (zipfile.BadZipFile, KeyError, ValueError, OSError) as e:
-        raise CrowdplanError(f"{str(file)!r} is not an SB3 model zip ({type(e).__name__}); "
-                             "give the .zip that model.save() wrote") from e
+        raise CrowdplanError(
+            f"{str(file)!r} is not an SB3 model zip ({type(e).__name__}); give the .zip that model.save() wrote"
+        ) from e
     module = str(data.get("policy_class", {}).get("__module__", "")) if isinstance(data, dict) else ""
     return DQN if ".dqn." in module else PPO
