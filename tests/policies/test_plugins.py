@@ -125,3 +125,10 @@ def test_check_policy_accepts_any_object_with_the_protocol():
 def test_sb3_spec_rejects_model_flag():
     with pytest.raises(CrowdplanError, match="drop --model"):
         load_plugin("sb3:model.zip", Config(), model="other.zip")
+
+
+def test_a_missing_dependency_is_told_apart_from_a_missing_module(tmp_path, monkeypatch):
+    (tmp_path / "needs_dep.py").write_text("import not_installed_dep_q\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    message = _error("needs_dep:make")
+    assert "importing needs_dep failed" in message and "not_installed_dep_q" in message
