@@ -122,3 +122,15 @@ def test_cli_reports_a_bad_zip_in_one_line(tmp_path, capsys):
     assert main(["evaluate", "--policy", f"sb3:{junk}", "--episodes", "1"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("crowdplan: error: ") and err.count("\n") == 1
+
+
+def test_a_dqn_zip_loads_and_refuses_sampling(tmp_path):
+    env = CrowdNavSB3VecEnv(1, overrides=TWO)
+    path = _save(sb3.DQN("MlpPolicy", env, buffer_size=100, learning_starts=10, seed=0), tmp_path / "dqn.zip")
+    cfg = load_config(None, TWO)
+    policy = make_policy(f"sb3:{path}", cfg)
+    assert type(policy.model).__name__ == "DQN"
+    records = run_episodes(cfg, policy, cases_for("test", 1), np.random.default_rng(0))
+    assert records[0].outcome == _gym_loop(policy.model, TWO, "flat", 0)[0]
+    with pytest.raises(CrowdplanError, match="drop --sample"):
+        make_policy(f"sb3:{path}", cfg, mode="sample")
