@@ -18,6 +18,7 @@ from crowdplan.config.schema import (
     RewardConfig,
     SimConfig,
 )
+from crowdplan.config.world import WorldConfig
 
 __all__ = [
     "A2CMPConfig",
@@ -29,6 +30,7 @@ __all__ = [
     "OrcaConfig",
     "RewardConfig",
     "SimConfig",
+    "WorldConfig",
     "apply_overrides",
     "config_from_dict",
     "config_to_dict",

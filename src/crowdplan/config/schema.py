@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, fields, is_dataclass
 
 # ConfigValueError lives beside the bounds it reports; imported from here as before.
 from crowdplan.config.limits import ConfigValueError, check_relations, check_section, check_sim
+from crowdplan.config.world import WorldConfig
 
 
 def _check(cond: bool, key: str, msg: str) -> None:
@@ -285,6 +286,7 @@ class Config:
     dvl: DVLConfig = field(default_factory=DVLConfig)
     a2cmp: A2CMPConfig = field(default_factory=A2CMPConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
+    world: WorldConfig = field(default_factory=WorldConfig)  # obstacles, scenes, human models (config/world.py)
     seed: int = 0  # training seed
 
     def __post_init__(self) -> None:
@@ -293,7 +295,8 @@ class Config:
         check_section(self, "")
         for f in fields(self):
             section = getattr(self, f.name)
-            if f.name != "sim" and is_dataclass(section):  # sim checks itself (check_sim)
+            # sim checks itself (check_sim); world bounds its nested obstacle lists itself (config/world.py)
+            if f.name not in ("sim", "world") and is_dataclass(section):
                 check_section(section, f.name)
         check_relations(self)
 

@@ -17,10 +17,12 @@ from itertools import chain
 
 import numpy as np
 
-from crowdplan.config import OrcaConfig, SimConfig
+from crowdplan.config import OrcaConfig, SimConfig, WorldConfig
 from crowdplan.errors import CrowdplanError
+from crowdplan.sim.crowd import MixedHumans
 from crowdplan.sim.geometry import min_separation
 from crowdplan.sim.humans import OrcaHumans, make_humans
+from crowdplan.sim.obstacles import sweep_distance
 from crowdplan.sim.kinematics import turn_violation
 from crowdplan.sim.state import CrowdState, EpisodeSpec, StepEvents
 
@@ -42,9 +44,16 @@ class CrowdWorld:
         sim_cfg: world settings.
         orca_cfg: ORCA settings for the humans.
         batch_size: number of independent episodes B.
+        world_cfg: obstacles and human models; None or the default is the paper's world.
     """
 
-    def __init__(self, sim_cfg: SimConfig, orca_cfg: OrcaConfig | None = None, batch_size: int = 1) -> None:
+    def __init__(
+        self,
+        sim_cfg: SimConfig,
+        orca_cfg: OrcaConfig | None = None,
+        batch_size: int = 1,
+        world_cfg: WorldConfig | None = None,
+    ) -> None:
         if batch_size < 1:
             raise ValueError("batch_size must be at least 1")
         self.sim_cfg = sim_cfg
@@ -53,7 +62,10 @@ class CrowdWorld:
         self.n_humans = sim_cfg.n_humans
         self.state = CrowdState.empty(batch_size, sim_cfg.n_humans)
         self.done = np.ones(batch_size, dtype=bool)  # a slot is done until reset
-        self._humans = make_humans(sim_cfg, self.orca_cfg, batch_size)
+        if world_cfg is None or world_cfg.is_default:
+            self._humans = make_humans(sim_cfg, self.orca_cfg, batch_size)
+        else:
+            self._humans = MixedHumans(sim_cfg, self.orca_cfg, batch_size)
         self._dt = sim_cfg.time_step_s
         # Steps, not float time, decide the time limit: 25 s / 0.25 s = exactly 100 steps.
         self.steps = np.zeros(batch_size, dtype=np.int64)
@@ -67,7 +79,21 @@ class CrowdWorld:
         self.state.load(slot, spec)
         self.steps[slot] = 0
         self.done[slot] = False
-        self._humans.reset(slot, self.state)
+        if isinstance(self._humans, MixedHumans):
+            self._humans.reset(slot, self.state, spec)
+        elif spec.obstacles or spec.human_model is not None:
+            raise ValueError("this episode has obstacles or human models; build the world with its world_cfg")
+        else:
+            self._humans.reset(slot, self.state)
+
+    def _obstacle_gaps(self, old_pos: np.ndarray, active: np.ndarray) -> np.ndarray:
+        """Per slot, the robot's smallest surface gap (B,) to an obstacle edge over the step (inf: none)."""
+        s = self.state
+        gaps = np.full(self.batch_size, np.inf)
+        for b in np.flatnonzero(active & s.obstacle_mask.any(axis=1)).tolist():
+            d = sweep_distance(old_pos[b], s.robot_pos[b], s.slot_segments(b))
+            gaps[b] = float(d.min()) - float(s.robot_radius[b])
+        return gaps
 
     def check_velocities(self, robot_vel: np.ndarray) -> np.ndarray:
         """Validate robot velocities (B, 2): finite and no faster than v_pref; returns a clipped copy."""
@@ -139,6 +165,7 @@ class CrowdWorld:
 
         heading = np.arctan2(robot_vel[:, 1], robot_vel[:, 0])
         moving = speed > 1e-9
+        old_pos = s.robot_pos
         if all_active:
             s.robot_pos = s.robot_pos + robot_vel * dt
             s.robot_vel = robot_vel
@@ -158,6 +185,10 @@ class CrowdWorld:
         to_goal = s.robot_pos - s.robot_goal
         to_goal = _sqrt(_add_reduce(to_goal * to_goal, axis=1))
         collision = dmin < 0.0
+        wall_gap = None
+        if s.obstacle_mask.shape[1]:
+            wall_gap = self._obstacle_gaps(old_pos, active)
+            collision = collision | (wall_gap < 0.0)
         reached = (to_goal < s.robot_radius) & ~collision
         timeout = (self.steps >= self._max_steps) & ~(collision | reached)
         if not all_active:
@@ -166,7 +197,9 @@ class CrowdWorld:
             timeout &= active
             dmin = np.where(active, dmin, np.inf)
         self.done = done | collision | reached | timeout
-        return StepEvents(min_separation_m=dmin, collision=collision, reached_goal=reached, timeout=timeout)
+        return StepEvents(
+            min_separation_m=dmin, collision=collision, reached_goal=reached, timeout=timeout, obstacle_gap_m=wall_gap
+        )
 
     def _step_one(self, robot_vel: np.ndarray) -> StepEvents:
         """:meth:`step` for a running one-slot world (the Gymnasium env's), on Python floats.
@@ -231,6 +264,7 @@ class CrowdWorld:
                 dmin = gap
             new_pos += (px + hvx * dt, py + hvy * dt)  # flat: numpy builds arrays fastest from flat lists
 
+        old_pos = s.robot_pos
         rx, ry = rx + vx * dt, ry + vy * dt
         s.robot_pos = np.array([[rx, ry]])
         s.robot_vel = vel
@@ -242,6 +276,10 @@ class CrowdWorld:
 
         dx, dy = rx - gx, ry - gy
         collision = dmin < 0.0
+        wall_gap = None
+        if s.obstacle_mask.shape[1]:
+            wall_gap = self._obstacle_gaps(old_pos, np.array([True]))
+            collision = collision or bool(wall_gap[0] < 0.0)
         reached = not collision and math.sqrt(dx * dx + dy * dy) < robot_radius
         timeout = not (collision or reached) and int(self.steps[0]) >= self._max_steps
         self.done = np.array([collision or reached or timeout])
@@ -250,4 +288,5 @@ class CrowdWorld:
             collision=np.array([collision]),
             reached_goal=np.array([reached]),
             timeout=np.array([timeout]),
+            obstacle_gap_m=wall_gap,
         )
