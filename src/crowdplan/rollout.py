@@ -104,7 +104,7 @@ def run_episodes(
     if not queue:
         return []
     b = min(batch_size, len(queue))
-    world = CrowdWorld(cfg.sim, cfg.orca, b)
+    world = CrowdWorld(cfg.sim, cfg.orca, b, cfg.world)
     dt, dd = cfg.sim.time_step_s, cfg.sim.discomfort_dist_m
     buffers: list[_Buffer | None] = [None] * b
     results: dict[int, EpisodeRecord] = {}
@@ -116,7 +116,7 @@ def run_episodes(
             buffers[slot] = None
             return
         case = queue[next_case]
-        spec = sample_episode(case_rng(case.phase, case.index, case.seed), cfg.sim, case.phase)
+        spec = sample_episode(case_rng(case.phase, case.index, case.seed), cfg.sim, case.phase, cfg.world)
         world.reset(slot, spec)
         buffers[slot] = _Buffer(case=case, goals=spec.human_goal.copy(), order=next_case)
         next_case += 1

@@ -17,7 +17,14 @@ from gymnasium import spaces
 
 from crowdplan.config import Config, apply_overrides, config_from_dict, config_to_dict
 from crowdplan.envs.actions import ActionSet
-from crowdplan.envs.observation import FLAT, check_observation_kind, encode, observation_space, select
+from crowdplan.envs.observation import (
+    FLAT,
+    check_observation_kind,
+    encode,
+    n_observed_obstacles,
+    observation_space,
+    select,
+)
 from crowdplan.envs.rewards import TERMS, reward_terms, total_reward
 from crowdplan.errors import CrowdplanError
 from crowdplan.scenarios import PHASES, case_rng, sample_episode
@@ -60,7 +67,7 @@ def draw_episode(np_random: np.random.Generator, cfg: Config, phase: str, case: 
     scenario's rejection sampling needed.
     """
     rng = case_rng(phase, case) if case is not None else np.random.default_rng(int(np_random.integers(2**63 - 1)))
-    return sample_episode(rng, cfg.sim, phase)
+    return sample_episode(rng, cfg.sim, phase, cfg.world)
 
 
 def check_actions(actions: Any, action_set: ActionSet, batch_size: int) -> np.ndarray:
@@ -210,8 +217,9 @@ class CrowdNavEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.cfg.sim.time_step_s))}
         self.actions = ActionSet(self.cfg.actions, self.cfg.sim)
         self.action_space = spaces.Discrete(self.actions.n)
-        self.observation_space = observation_space(self.observation, self.cfg.sim)
-        self._world = CrowdWorld(self.cfg.sim, self.cfg.orca, 1)
+        self.observation_space = observation_space(self.observation, self.cfg.sim, self.cfg.world)
+        self._n_obstacles = n_observed_obstacles(self.cfg.world)
+        self._world = CrowdWorld(self.cfg.sim, self.cfg.orca, 1, self.cfg.world)
         self._running = False
         self._renderer = None
         self.case: int | None = None  # the indexed case being run, if any
@@ -238,7 +246,7 @@ class CrowdNavEnv(gym.Env):
         }
         if self.render_mode == "human":
             self.render()
-        return select(encode(self._world.state, self.observation), 0), info
+        return select(encode(self._world.state, self.observation, self._n_obstacles), 0), info
 
     def step(self, action):
         if not self._running:
@@ -256,7 +264,8 @@ class CrowdNavEnv(gym.Env):
         }
         if self.render_mode == "human":
             self.render()
-        return select(encode(self._world.state, self.observation), 0), float(reward[0]), terminated, truncated, info
+        obs = select(encode(self._world.state, self.observation, self._n_obstacles), 0)
+        return obs, float(reward[0]), terminated, truncated, info
 
     def render(self):
         if self.render_mode is None:

@@ -5,6 +5,13 @@ every human's observable state, 9 + 5 N floats, in the world frame. ``"structure
 keeps the parts apart for policies that treat humans as a set (attention,
 pooling); its mask marks the rows that are real humans, which is every row while
 the crowd size is fixed, so a padded batch can share the same layout.
+
+In a scene with static obstacles (``[world]``, issue 17) the structured
+observation also holds ``"obstacles"``: the robot's ``world.observed_obstacles``
+nearest obstacle edges, each as its point nearest the robot in the human layout
+with zero velocity and radius, so an encoder that reads humans as a set can read
+them as standing entities; ``"obstacle_mask"`` marks the real rows. The flat
+joint state is the paper's and stays without them (docs/world.md).
 """
 
 from __future__ import annotations
@@ -13,7 +20,7 @@ import numpy as np
 from gymnasium import spaces
 
 from crowdplan import types as T
-from crowdplan.config import SimConfig
+from crowdplan.config import SimConfig, WorldConfig
 from crowdplan.errors import CrowdplanError
 from crowdplan.sim import CrowdState
 
@@ -21,7 +28,12 @@ FLAT, STRUCTURED = "flat", "structured"
 OBSERVATIONS = (FLAT, STRUCTURED)
 
 
-def _bounds(cfg: SimConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def n_observed_obstacles(world: WorldConfig | None) -> int:
+    """How many obstacle rows the structured observation holds (0 without obstacles)."""
+    return world.observed_obstacles if world is not None and world.has_obstacles else 0
+
+
+def _bounds(cfg: SimConfig, world: WorldConfig | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Finite bounds that every reachable state satisfies (Gymnasium warns on infinite ones).
 
     Nobody starts farther out than the scene's corner and nobody outruns v_pref,
@@ -29,8 +41,15 @@ def _bounds(cfg: SimConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndar
     """
     start = max(cfg.circle_radius_m + cfg.position_noise_m * np.sqrt(2.0), cfg.square_width_m / np.sqrt(2.0))
     speed = max(cfg.robot_v_pref, cfg.human_v_pref) * 1.01  # ORCA's float32 output may exceed v_pref slightly
-    dist = start + speed * cfg.time_limit_s + 1.0
     radius = max(cfg.robot_radius_m, 0.5 if cfg.randomize_human_radius else cfg.human_radius_m)
+    if world is not None:
+        if world.human_v_pref_range:
+            speed = max(speed, world.human_v_pref_range[1] * 1.01)
+        if "replay" in world.human_models:
+            speed = max(speed, 3.0)  # recorded walkers: faster than anyone walks
+        if world.human_radius_range:
+            radius = max(radius, world.human_radius_range[1])
+    dist = start + speed * cfg.time_limit_s + 1.0
     r_high = np.empty(T.ROBOT_DIM, dtype=np.float32)
     r_high[[T.R_PX, T.R_PY, T.R_GX, T.R_GY]] = dist
     r_high[[T.R_VX, T.R_VY]] = speed
@@ -52,30 +71,40 @@ def check_observation_kind(kind: str) -> str:
     return kind
 
 
-def observation_space(kind: str, cfg: SimConfig) -> spaces.Space:
+def observation_space(kind: str, cfg: SimConfig, world: WorldConfig | None = None) -> spaces.Space:
     """The single-episode observation space of ``kind`` for the world ``cfg`` (float32)."""
-    r_low, r_high, h_low, h_high = _bounds(cfg)
+    r_low, r_high, h_low, h_high = _bounds(cfg, world)
     n_humans = cfg.n_humans
     if check_observation_kind(kind) == FLAT:
         low = np.concatenate([r_low, np.tile(h_low, n_humans)])
         high = np.concatenate([r_high, np.tile(h_high, n_humans)])
         return spaces.Box(low, high, dtype=np.float32)
-    return spaces.Dict(
-        {
-            "robot": spaces.Box(r_low, r_high, dtype=np.float32),
-            "humans": spaces.Box(np.tile(h_low, (n_humans, 1)), np.tile(h_high, (n_humans, 1)), dtype=np.float32),
-            "mask": spaces.Box(0.0, 1.0, (n_humans,), dtype=np.float32),
-        }
-    )
+    parts = {
+        "robot": spaces.Box(r_low, r_high, dtype=np.float32),
+        "humans": spaces.Box(np.tile(h_low, (n_humans, 1)), np.tile(h_high, (n_humans, 1)), dtype=np.float32),
+        "mask": spaces.Box(0.0, 1.0, (n_humans,), dtype=np.float32),
+    }
+    k = n_observed_obstacles(world)
+    if k:
+        parts["obstacles"] = spaces.Box(np.tile(h_low, (k, 1)), np.tile(h_high, (k, 1)), dtype=np.float32)
+        parts["obstacle_mask"] = spaces.Box(0.0, 1.0, (k,), dtype=np.float32)
+    return spaces.Dict(parts)
 
 
-def encode(state: CrowdState, kind: str) -> np.ndarray | dict[str, np.ndarray]:
-    """Observations of all B episodes: (B, 9 + 5N) for flat, a dict of (B, ...) arrays for structured."""
+def encode(state: CrowdState, kind: str, n_obstacles: int = 0) -> np.ndarray | dict[str, np.ndarray]:
+    """Observations of all B episodes: (B, 9 + 5N) for flat, a dict of (B, ...) arrays for structured.
+
+    ``n_obstacles`` (:func:`n_observed_obstacles`) adds that many obstacle rows to a structured observation.
+    """
     robot = state.robot_full().astype(np.float32)
     humans = state.humans_observable().astype(np.float32)
     if kind == FLAT:
         return np.concatenate([robot, humans.reshape(humans.shape[0], -1)], axis=1)
-    return {"robot": robot, "humans": humans, "mask": np.ones(humans.shape[:2], dtype=np.float32)}
+    out = {"robot": robot, "humans": humans, "mask": np.ones(humans.shape[:2], dtype=np.float32)}
+    if n_obstacles:
+        rows, mask = state.obstacle_entities(n_obstacles)
+        out["obstacles"], out["obstacle_mask"] = rows.astype(np.float32), mask.astype(np.float32)
+    return out
 
 
 def select(obs: np.ndarray | dict[str, np.ndarray], row: int) -> np.ndarray | dict[str, np.ndarray]:

@@ -28,7 +28,14 @@ from crowdplan.envs.crowd_env import (
     resolve_config,
     separation_now,
 )
-from crowdplan.envs.observation import FLAT, check_observation_kind, encode, observation_space, select
+from crowdplan.envs.observation import (
+    FLAT,
+    check_observation_kind,
+    encode,
+    n_observed_obstacles,
+    observation_space,
+    select,
+)
 from crowdplan.envs.rewards import TERMS
 from crowdplan.errors import CrowdplanError
 from crowdplan.sim import CrowdWorld
@@ -76,10 +83,11 @@ class CrowdNavVectorEnv(VectorEnv):
         self.metadata = {"autoreset_mode": self.autoreset_mode, "render_modes": ["rgb_array"], "render_fps": fps}
         self.actions = ActionSet(self.cfg.actions, self.cfg.sim)
         self.single_action_space = spaces.Discrete(self.actions.n)
-        self.single_observation_space = observation_space(self.observation, self.cfg.sim)
+        self.single_observation_space = observation_space(self.observation, self.cfg.sim, self.cfg.world)
+        self._n_obstacles = n_observed_obstacles(self.cfg.world)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
-        self._world = CrowdWorld(self.cfg.sim, self.cfg.orca, num_envs)
+        self._world = CrowdWorld(self.cfg.sim, self.cfg.orca, num_envs, self.cfg.world)
         self._rngs: list[np.random.Generator | None] = [None] * num_envs  # one stream per sub-env, as in a single env
         self._started = False
         self._renderer = None
@@ -110,7 +118,7 @@ class CrowdNavVectorEnv(VectorEnv):
                 self._rngs[i], _ = seeding.np_random(seeds[i])
         self._reset_slots(mask, cases)
         self._started = True
-        return encode(self._world.state, self.observation), self._reset_info(mask)
+        return encode(self._world.state, self.observation, self._n_obstacles), self._reset_info(mask)
 
     def _reset_slots(self, mask: np.ndarray, cases: Sequence[int | None]) -> None:
         for i in np.flatnonzero(mask).tolist():
@@ -142,7 +150,7 @@ class CrowdNavVectorEnv(VectorEnv):
         if self.autoreset_mode == AutoresetMode.NEXT_STEP and ended.any():
             self._reset_slots(ended, [None] * b)
             _merge(infos, self._reset_info(ended), ended)
-        obs = encode(world.state, self.observation)
+        obs = encode(world.state, self.observation, self._n_obstacles)
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             final_obs = np.full(b, None, dtype=object)
@@ -150,7 +158,7 @@ class CrowdNavVectorEnv(VectorEnv):
                 final_obs[i] = select(obs, i)
             final_info = _infos(done, outcome, terms, events.min_separation_m, world.state.time_s)
             self._reset_slots(done, [None] * b)
-            obs = encode(world.state, self.observation)
+            obs = encode(world.state, self.observation, self._n_obstacles)
             _merge(infos, self._reset_info(done), done)
             infos.update(final_obs=final_obs, _final_obs=done.copy(), final_info=final_info, _final_info=done.copy())
         return obs, reward, terminated, truncated, infos

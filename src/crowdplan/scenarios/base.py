@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from crowdplan.config import SimConfig
+from crowdplan.config import SimConfig, WorldConfig
 from crowdplan.errors import CrowdplanError
 from crowdplan.sim.state import EpisodeSpec
 
@@ -37,9 +37,14 @@ def robot_start(rng: np.random.Generator, cfg: SimConfig, phase: str) -> tuple[n
     return np.array([-r, 0.0]), np.array([r, 0.0])
 
 
-def sample_episode(rng: np.random.Generator, cfg: SimConfig, phase: str = "test") -> EpisodeSpec:
-    """Draw one episode of ``cfg.scenario``."""
-    from crowdplan.scenarios import circle_crossing, square_crossing
+def sample_episode(
+    rng: np.random.Generator, cfg: SimConfig, phase: str = "test", world: WorldConfig | None = None
+) -> EpisodeSpec:
+    """Draw one episode of ``cfg.scenario``; a non-default ``world`` draws its scene and crowd instead."""
+    from crowdplan.scenarios import circle_crossing, crowd, square_crossing
+
+    if world is not None and not world.is_default:
+        return crowd.sample_world_episode(rng, cfg, world, phase)
 
     robot_pos, robot_goal = robot_start(rng, cfg, phase)
     n = cfg.n_humans

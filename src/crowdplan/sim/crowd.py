@@ -27,8 +27,9 @@ from crowdplan.sim.orca import add_agents, new_simulator
 from crowdplan.sim.routes import clear_path, keep_out_of_walls
 from crowdplan.sim.state import CrowdState, EpisodeSpec
 
-ORCA, SOCIAL_FORCE, CONSTANT_VELOCITY, STANDING, REPLAY = (HUMAN_MODELS.index(m) for m in (
-    "orca", "social_force", "constant_velocity", "standing", "replay"))
+ORCA, SOCIAL_FORCE, CONSTANT_VELOCITY, STANDING, REPLAY = (
+    HUMAN_MODELS.index(m) for m in ("orca", "social_force", "constant_velocity", "standing", "replay")
+)
 
 
 class _Slot:
@@ -61,13 +62,25 @@ class MixedHumans:
         data = _Slot(spec, self._default, state.slot_segments(slot))
         if np.any(data.model == ORCA):
             sim = new_simulator(self._orca_cfg, self._dt)
-            add_agents(sim, self._orca_cfg, state.human_pos[slot], state.human_vel[slot], state.human_radius[slot],
-                       state.human_v_pref[slot])
+            add_agents(
+                sim,
+                self._orca_cfg,
+                state.human_pos[slot],
+                state.human_vel[slot],
+                state.human_radius[slot],
+                state.human_v_pref[slot],
+            )
             for i in np.flatnonzero(data.model != ORCA).tolist():
                 sim.set_agent_max_neighbors(i, 0)
             if self._visible:
-                add_agents(sim, self._orca_cfg, state.robot_pos[slot : slot + 1], state.robot_vel[slot : slot + 1],
-                           state.robot_radius[slot : slot + 1], state.robot_v_pref[slot : slot + 1])
+                add_agents(
+                    sim,
+                    self._orca_cfg,
+                    state.robot_pos[slot : slot + 1],
+                    state.robot_vel[slot : slot + 1],
+                    state.robot_radius[slot : slot + 1],
+                    state.robot_v_pref[slot : slot + 1],
+                )
                 sim.set_agent_max_neighbors(self._n, 0)
             for vertices in spec.obstacles:
                 sim.add_obstacle(np.asarray(vertices, dtype=float).tolist())
@@ -127,13 +140,16 @@ class MixedHumans:
                 o_pos = np.concatenate([o_pos, s.robot_pos[b : b + 1]])
                 o_vel = np.concatenate([o_vel, s.robot_vel[b : b + 1]])
                 o_rad = np.concatenate([o_rad, s.robot_radius[b : b + 1]])
-            out[sf] = social_force.step_velocities(pos[sf], vel[sf], pref[sf], radius[sf], v_pref[sf], o_pos, o_vel,
-                                                   o_rad, data.segments, dt)
+            out[sf] = social_force.step_velocities(
+                pos[sf], vel[sf], pref[sf], radius[sf], v_pref[sf], o_pos, o_vel, o_rad, data.segments, dt
+            )
         cv = np.flatnonzero(model == CONSTANT_VELOCITY)
         # Constant velocity reaches its goal exactly rather than overshooting it.
         step_cap = np.minimum(v_pref[cv], dist[cv] / dt)
-        out[cv] = np.divide(delta[cv], dist[cv, None], out=np.zeros((len(cv), 2)),
-                            where=dist[cv, None] > 1e-9) * step_cap[:, None]
+        out[cv] = (
+            np.divide(delta[cv], dist[cv, None], out=np.zeros((len(cv), 2)), where=dist[cv, None] > 1e-9)
+            * step_cap[:, None]
+        )
         walkers = np.flatnonzero((model == SOCIAL_FORCE) | (model == CONSTANT_VELOCITY))
         out[walkers] = keep_out_of_walls(pos[walkers], out[walkers], radius[walkers], data.segments, dt)
         k = int(round(float(s.time_s[b]) / dt))

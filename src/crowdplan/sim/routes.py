@@ -97,8 +97,9 @@ def _dijkstra(weights: np.ndarray, source: int) -> np.ndarray:
     return previous
 
 
-def keep_out_of_walls(pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, segments: np.ndarray,
-                      dt: float) -> np.ndarray:
+def keep_out_of_walls(
+    pos: np.ndarray, vel: np.ndarray, radius: np.ndarray, segments: np.ndarray, dt: float
+) -> np.ndarray:
     """Velocities ``(K, 2)`` changed so that no disc's move over the step touches an edge.
 
     For humans whose own model does not treat walls as hard (social force,

@@ -22,8 +22,8 @@ from crowdplan.errors import CrowdplanError
 from crowdplan.sim.crowd import MixedHumans
 from crowdplan.sim.geometry import min_separation
 from crowdplan.sim.humans import OrcaHumans, make_humans
-from crowdplan.sim.obstacles import sweep_distance
 from crowdplan.sim.kinematics import turn_violation
+from crowdplan.sim.obstacles import sweep_distance
 from crowdplan.sim.state import CrowdState, EpisodeSpec, StepEvents
 
 # A velocity may exceed v_pref by this relative amount (float32 ORCA output) before it is an error.
