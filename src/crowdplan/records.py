@@ -81,6 +81,10 @@ def save_records(records: Sequence[EpisodeRecord], path: str | Path, cfg: Config
     arrays: dict[str, np.ndarray] = {}
     for name in _FIELDS:
         arrays[f"{name}_data"], arrays[f"{name}_shape"] = _pack([getattr(r, name) for r in records], name)
+    if any(len(r.obstacle_segments) for r in records):  # issue 17; files of open scenes stay as they were
+        arrays["obstacle_segments_data"], arrays["obstacle_segments_shape"] = _pack(
+            [r.obstacle_segments for r in records], "obstacle_segments"
+        )
     names = {"terms": sorted({k for r in records for k in r.reward_terms}),
              "extras": sorted({k for r in records for k in r.extras})}
     for group, attr in (("terms", "reward_terms"), ("extras", "extras")):
@@ -149,6 +153,10 @@ def _rebuild(arrays: dict[str, np.ndarray], meta: dict) -> list[EpisodeRecord]:
     fields = {name: _unpack(arrays[f"{name}_data"], arrays[f"{name}_shape"]) for name in _FIELDS}
     if any(len(v) != len(episodes) for v in fields.values()):
         raise ValueError("episode count does not match the stored arrays")
+    if "obstacle_segments_data" in arrays:
+        obstacles = _unpack(arrays["obstacle_segments_data"], arrays["obstacle_segments_shape"])
+    else:
+        obstacles = [np.zeros((0, 2, 2)) for _ in episodes]
     per: dict[str, list[dict[str, np.ndarray]]] = {}
     for group in ("terms", "extras"):
         per[group] = [{} for _ in episodes]
@@ -165,6 +173,7 @@ def _rebuild(arrays: dict[str, np.ndarray], meta: dict) -> list[EpisodeRecord]:
             time_s=float(ep["time_s"]),
             time_step_s=float(ep["time_step_s"]),
             extras=per["extras"][i],
+            obstacle_segments=obstacles[i],
         )
         for i, ep in enumerate(episodes)
     ]

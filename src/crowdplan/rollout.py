@@ -48,6 +48,7 @@ class EpisodeRecord:
     time_s: float
     time_step_s: float
     extras: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (T, ...)
+    obstacle_segments: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 2)))  # (M, 2, 2) static edges
 
     @property
     def steps(self) -> int:
@@ -190,6 +191,7 @@ def _finish(buf: _Buffer, world: CrowdWorld, slot: int, outcome: Outcome, dt: fl
         time_s=float(world.steps[slot] * dt),
         time_step_s=dt,
         extras=extras,
+        obstacle_segments=world.state.slot_segments(slot).copy(),
     )
 
 

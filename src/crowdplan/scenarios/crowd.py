@@ -19,8 +19,8 @@ from crowdplan.config import SimConfig, WorldConfig
 from crowdplan.config.world import HUMAN_MODELS
 from crowdplan.scenarios.base import ScenarioError, robot_start
 from crowdplan.scenarios.scenes import draw_standing, draw_start_goal, fixed_obstacles, random_boxes
-from crowdplan.sim.obstacles import box, clearance, segments_of
-from crowdplan.sim.routes import RouteGraph
+from crowdplan.sim.obstacles import box, clearance, is_clear, segments_of
+from crowdplan.sim.routes import RouteGraph, clear_path
 from crowdplan.sim.state import EpisodeSpec
 from crowdplan.sim.tracks import load_tracks
 
@@ -28,6 +28,7 @@ EXAMPLE_TRACKS = "eth_ucy_example.txt"
 WALL_GAP_M = 0.1  # starts and goals keep this much beyond their radius from every obstacle
 SCENE_TRIES = 50
 PLACE_TRIES = 500
+_STANDING, _REPLAY = HUMAN_MODELS.index("standing"), HUMAN_MODELS.index("replay")
 
 
 def model_of_each(world: WorldConfig, sim: SimConfig, n: int) -> np.ndarray:
@@ -91,6 +92,20 @@ def _obstacles(rng, sim: SimConfig, world: WorldConfig, robot_pos, robot_goal) -
     )
 
 
+def _robot_passes(obstacles, standing, radius: float, start, goal) -> bool:
+    """Whether the robot has a route around the obstacles and the standing humans (boxes round them).
+
+    The scene's cached route usually misses the standing humans; only when it does not is a graph built.
+    """
+    route = route_graph(obstacles, segments_of(obstacles), radius).route(start, goal)
+    extra = segments_of(standing)
+    if route is not None:
+        legs = np.concatenate([start[None], route])
+        if clear_path(legs[:-1], legs[1:], radius, extra).all():
+            return True
+    return _robot_route_ok(obstacles + standing, radius, start, goal)
+
+
 def _robot_route_ok(obstacles, radius: float, start, goal) -> bool:
     segs = segments_of(obstacles)
     if (clearance(np.stack([start, goal]), obstacles, segs) < radius + WALL_GAP_M).any():
@@ -114,17 +129,14 @@ def sample_world_episode(rng: np.random.Generator, sim: SimConfig, world: WorldC
     group = _groups(model, world.group_size)
     for i in range(n):
         v_pref[i] = v_pref[group[i]]  # a group walks at its first member's pace
-    tracks = [np.zeros((0, 2))] * n
-    replay = np.flatnonzero(model == HUMAN_MODELS.index("replay"))
-    if len(replay):
-        pool = _tracks(world.tracks_file, world.tracks_frame_s, sim.time_step_s)
-        picks = rng.choice(len(pool), size=len(replay), replace=len(replay) > len(pool))
-        for i, k in zip(replay.tolist(), picks.tolist(), strict=True):
-            tracks[i] = pool[k]
+    replay = np.flatnonzero(model == _REPLAY)
+    pool = _tracks(world.tracks_file, world.tracks_frame_s, sim.time_step_s) if len(replay) else ()
     for _ in range(SCENE_TRIES):
-        starts, goals, routes = _place(rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, group, tracks)
+        starts, goals, routes, tracks = _place(
+            rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, group, pool
+        )
         standing = [box(*starts[i], 2 * radius[i], 2 * radius[i]) for i in np.flatnonzero(model == _STANDING)]
-        if not standing or _robot_route_ok(obstacles + standing, sim.robot_radius_m, robot_pos, robot_goal):
+        if not standing or _robot_passes(obstacles, standing, sim.robot_radius_m, robot_pos, robot_goal):
             break
     else:
         raise ScenarioError("standing humans block the robot's way in every draw; use fewer standing humans")
@@ -146,9 +158,6 @@ def sample_world_episode(rng: np.random.Generator, sim: SimConfig, world: WorldC
     )
 
 
-_STANDING, _REPLAY = HUMAN_MODELS.index("standing"), HUMAN_MODELS.index("replay")
-
-
 def _groups(model: np.ndarray, size: int) -> np.ndarray:
     """Group id (its first member's index) of each human: runs of ``size`` humans of one model, never replayed."""
     group = np.arange(len(model))
@@ -162,23 +171,25 @@ def _groups(model: np.ndarray, size: int) -> np.ndarray:
     return group
 
 
-def _place(rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, group, tracks):
-    """Starts, goals and routes of every human, rejection-sampled until valid."""
+def _place(rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, group, pool):
+    """Starts, goals, routes and replayed tracks of every human, rejection-sampled until valid.
+
+    A replaying human takes a random track of ``pool`` from a random frame on, so
+    that it starts clear of everyone placed before it.
+    """
     segs = segments_of(obstacles)
     graph = route_graph(obstacles, segs, float(radius.max())) if len(radius) and len(segs) else None
     starts, goals, radii, routes = [robot_pos], [robot_goal], [sim.robot_radius_m], []
     n = len(model)
+    tracks = [np.zeros((0, 2))] * n
     for i in range(n):
-        if model[i] == _REPLAY:
-            start, goal = tracks[i][0], tracks[i][-1]
-            starts.append(start)
-            goals.append(goal)
-            radii.append(radius[i])
-            routes.append(goal[None].copy())
-            continue
         leader = int(group[i])
         for attempt in range(PLACE_TRIES):
-            if leader != i and attempt < PLACE_TRIES // 2:
+            if model[i] == _REPLAY:
+                k = int(rng.integers(len(pool)))
+                track = pool[k][int(rng.integers(len(pool[k]) - 1)) :]
+                start, goal = track[0], track[-1]
+            elif leader != i and attempt < PLACE_TRIES // 2:
                 start, goal = _beside(
                     rng,
                     starts[leader + 1],
@@ -198,9 +209,16 @@ def _place(rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, gro
                     continue
             if np.any(np.linalg.norm(np.asarray(starts) - start, axis=1) < gap):
                 continue
+            if model[i] == _REPLAY:  # recorded walkers go where they went: only their starts are checked
+                starts.append(start)
+                goals.append(goal)
+                radii.append(radius[i])
+                routes.append(goal[None].copy())
+                tracks[i] = track
+                break
             if np.any(np.linalg.norm(np.asarray(goals) - goal, axis=1) < gap):
                 continue
-            if len(segs) and (clearance(np.stack([start, goal]), obstacles, segs) < radius[i] + WALL_GAP_M).any():
+            if not is_clear(np.stack([start, goal]), obstacles, segs, radius[i] + WALL_GAP_M):
                 continue
             route = goal[None].copy() if graph is None or model[i] == _STANDING else graph.route(start, goal)
             if route is None:
@@ -215,7 +233,7 @@ def _place(rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, gro
                 f"cannot place {n} humans in the {world.scene} scene (placed {i}); use fewer humans "
                 "(sim.n_humans) or a roomier scene (sim.circle_radius_m, world.corridor_width_m)"
             )
-    return np.asarray(starts[1:]).reshape(n, 2), np.asarray(goals[1:]).reshape(n, 2), routes
+    return np.asarray(starts[1:]).reshape(n, 2), np.asarray(goals[1:]).reshape(n, 2), routes, tracks
 
 
 def _beside(rng, leader_start, leader_goal, spacing: float, rank: int):

@@ -127,6 +127,19 @@ def inside_any(points: np.ndarray, obstacles: Sequence[np.ndarray]) -> np.ndarra
     return out
 
 
+def is_clear(points: np.ndarray, obstacles: Sequence[np.ndarray], segments: np.ndarray, gap_m) -> bool:
+    """Whether every point lies outside every polygon and at least ``gap_m`` from every edge.
+
+    Cheaper than :func:`clearance` for rejection sampling: the inside test runs only when the distance test passes.
+    """
+    if segments.shape[0] == 0:
+        return True
+    p = np.asarray(points, dtype=float)
+    if (point_segment_distance(p, segments).min(axis=-1) < gap_m).any():
+        return False
+    return not inside_any(p, obstacles).any()
+
+
 def clearance(points: np.ndarray, obstacles: Sequence[np.ndarray], segments: np.ndarray) -> np.ndarray:
     """Distance from each point to the nearest obstacle edge, negative inside a polygon; inf without obstacles."""
     p = np.asarray(points, dtype=float)

@@ -35,6 +35,7 @@ from crowdplan.visualization.common import (
     ROBOT_COLOR,
     ROBOT_EDGE,
     collision_point,
+    draw_obstacles,
     figure_rgb,
     human_color,
     new_figure,
@@ -96,6 +97,7 @@ class _Frames:
         right = 1 / 1.62 if overlay else 1.0
         self.ax = self.fig.add_axes((0.12 * right, 0.1, 0.85 * right, 0.83))
         style_world_axes(self.ax, world_bounds([record]), title)
+        draw_obstacles(self.ax, record)
         self.colors = [ROBOT_COLOR] + [human_color(i) for i in range(n)]
         edges = [ROBOT_EDGE] + [human_color(i) for i in range(n)]
         for i in range(n):

@@ -87,11 +87,20 @@ def world_bounds(records: Sequence[EpisodeRecord], margin_m: float = 0.6) -> tup
     for r in records:
         pts += [r.robot[:, [R_PX, R_PY]], r.robot[:1, [R_GX, R_GY]], r.human_goals.reshape(-1, 2)]
         pts.append(r.humans[..., [H_PX, H_PY]].reshape(-1, 2))
+        pts.append(r.obstacle_segments.reshape(-1, 2))
     xy = np.concatenate(pts)
     rad = max(max(float(r.robot[0, R_RADIUS]), float(r.humans[..., H_RADIUS].max(initial=0))) for r in records)
     lo, hi = xy.min(axis=0) - rad - margin_m, xy.max(axis=0) + rad + margin_m
     centre, half = (lo + hi) / 2, float((hi - lo).max()) / 2
     return centre[0] - half, centre[0] + half, centre[1] - half, centre[1] + half
+
+
+def draw_obstacles(ax, record: EpisodeRecord) -> None:
+    """The record's static obstacles as thick dark edges (walls, pillar and table outlines)."""
+    from matplotlib.collections import LineCollection
+
+    if len(record.obstacle_segments):
+        ax.add_collection(LineCollection(record.obstacle_segments, colors="#444444", linewidths=2.5, zorder=2.5))
 
 
 def style_world_axes(ax, bounds: tuple[float, float, float, float], title: str | None = None) -> None:

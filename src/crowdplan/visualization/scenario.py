@@ -18,6 +18,7 @@ from crowdplan.visualization.common import (
     GOAL_COLOR,
     ROBOT_COLOR,
     ROBOT_EDGE,
+    draw_obstacles,
     human_color,
     new_figure,
     save_figure,
@@ -58,6 +59,7 @@ def draw_scenario(ax, record: EpisodeRecord, *, scenario: str = "circle_crossing
                                      color=edge, alpha=0.7, shrinkA=r * 20, zorder=2))
         ax.annotate(text, xy, fontsize=7, ha="center", va="center", zorder=4)
 
+    draw_obstacles(ax, record)
     agent(start, goal, float(robot[R_RADIUS]), ROBOT_COLOR, ROBOT_EDGE, "R")
     ax.plot(*goal, marker="*", markersize=13, color=GOAL_COLOR, markeredgecolor="black", markeredgewidth=0.5,
             linestyle="none", zorder=5, label="robot goal")

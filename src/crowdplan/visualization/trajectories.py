@@ -22,6 +22,7 @@ from crowdplan.visualization.common import (
     ROBOT_EDGE,
     collision_point,
     describe,
+    draw_obstacles,
     human_color,
     new_figure,
     save_figure,
@@ -96,6 +97,7 @@ def draw_trajectories(ax, record: EpisodeRecord, *, label_every: int = 4, fade: 
                 linestyle="none", zorder=6, label="collision")
     ax.plot([], [], marker="o", markersize=7, color=ROBOT_COLOR, markeredgecolor=ROBOT_EDGE, linestyle="none",
             label="robot")
+    draw_obstacles(ax, record)
     style_world_axes(ax, bounds or world_bounds([record]), describe(record) if title is None else title)
     if legend:
         ax.legend(loc="upper right", fontsize=6, framealpha=0.8, markerscale=0.7)
