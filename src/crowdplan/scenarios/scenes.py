@@ -1,7 +1,8 @@
 """Scenes with static obstacles (issue 17): their fixed layouts and where agents may start.
 
-- ``corridor``: two walls ``world.corridor_width_m`` apart along the x axis, and a
-  cross wall at x = 0 with a doorway of ``world.door_width_m`` at y = 0;
+- ``corridor``: a closed corridor ``world.corridor_width_m`` wide and 2 R + 2 m long
+  along the x axis, and a cross wall at x = 0 with a doorway of
+  ``world.door_width_m`` at y = 0, the only way from one half to the other;
 - ``room``: walls round a square of half-width ``sim.circle_radius_m + 1``, four
   pillars and a table in the middle of the robot's straight line;
 - ``random_obstacles``: circle crossing with ``world.n_random_obstacles`` boxes
@@ -29,7 +30,8 @@ def fixed_obstacles(sim: SimConfig, world: WorldConfig) -> list[np.ndarray]:
     out: list[np.ndarray] = []
     if world.scene == "corridor":
         half, end, door = world.corridor_width_m / 2, r + 1.0, world.door_width_m / 2
-        out += [np.array([[-end, -half], [end, -half]]), np.array([[-end, half], [end, half]])]
+        corners = [[-end, -half], [end, -half], [end, half], [-end, half]]  # closed: the doorway is the only way
+        out += [np.array([corners[k], corners[(k + 1) % 4]]) for k in range(4)]
         if door < half:
             out += [np.array([[0.0, -half], [0.0, -door]]), np.array([[0.0, door], [0.0, half]])]
     elif world.scene == "room":

@@ -13,14 +13,19 @@ Forces per unit mass, each human i:
   ``w(phi) * (V0 / sigma) * exp(-b_ij / sigma) * n_ji``, with ``b_ij`` the gap
   between the two discs, ``V0 = 2.1 m^2/s^2``, ``sigma = 0.3 m`` and the
   field-of-view weight ``w = 1`` for agents ahead, ``c = 0.5`` behind;
-- from every obstacle edge within 3 m: ``(U0 / R) * exp(-b_iW / R) * n_Wi`` with
-  ``U0 = 10 m^2/s^2``, ``R = 0.2 m`` and ``b_iW`` the gap to the edge.
+- from every obstacle edge within 3 m: ``(U0 / R) * exp(-d_iW / R) * n_Wi`` with
+  ``U0 = 10 m^2/s^2``, ``R = 0.2 m`` and ``d_iW`` the distance from the centre to
+  the edge's nearest point, as in the paper.
 
 The parameters are those of Helbing and Molnár, Phys. Rev. E 51, 4282 (1995).
-They used an elliptical potential of the other's step; this uses the distance
-between the discs, a common simplification (and PySocialForce's
-``ped_repulsive_force``). Speeds are capped at ``v_pref`` (Helbing caps at
-1.3 v_pref) so every human stays inside the observation bounds.
+Between agents they used an elliptical potential of centre distances and the
+other's step; this uses the gap between the discs instead (as Helbing, Farkas
+and Vicsek 2000 do), so that discs of the simulator's radii keep apart. With
+the gap also for walls (tried first) a human kept a metre off every pillar and
+dawdled at corners, so walls use the paper's centre distance; walls are hard in
+any case (:func:`crowdplan.sim.routes.keep_out_of_walls`). Speeds are capped at
+``v_pref`` (Helbing caps at 1.3 v_pref) so every human stays inside the
+observation bounds.
 """
 
 from __future__ import annotations
@@ -67,8 +72,7 @@ def forces(
         diff = pos[:, None, :] - near
         dist = np.linalg.norm(diff, axis=-1)
         away = np.divide(diff, dist[..., None], out=np.zeros_like(diff), where=dist[..., None] > 1e-9)
-        gap = np.maximum(dist - radius[:, None], 0.0)
-        magnitude = np.where(dist < OBSTACLE_RANGE_M, U0 / R_M * np.exp(-gap / R_M), 0.0)
+        magnitude = np.where(dist < OBSTACLE_RANGE_M, U0 / R_M * np.exp(-dist / R_M), 0.0)
         acc = acc + np.einsum("km,kmi->ki", magnitude, away)
     return acc
 
