@@ -95,3 +95,19 @@ def test_non_numeric_extras_are_refused_on_save(tmp_path, recs, cfg):
     with pytest.raises(RecordsError, match="numeric"):
         save_records([bad], tmp_path / "x.npz", cfg)
     assert not list(tmp_path.iterdir())  # nothing half-written left behind
+
+
+def test_obstacle_scenes_keep_their_obstacles_and_open_files_stay_without(tmp_path):
+    corridor = load_config(overrides=["sim.n_humans=2", "sim.time_limit_s=2.0", "world.scene=corridor"])
+    recs = run_episodes(corridor, OrcaPolicy(corridor.orca), cases_for("test", 2), np.random.default_rng(0))
+    assert recs[0].obstacle_segments.shape == (6, 2, 2)
+    path = save_records(recs, tmp_path / "corridor.npz", corridor)
+    again, cfg = load_records(path)
+    assert cfg == corridor
+    np.testing.assert_array_equal(again[1].obstacle_segments, recs[1].obstacle_segments)
+    plain = load_config(overrides=["sim.n_humans=2", "sim.time_limit_s=2.0"])
+    recs = run_episodes(plain, OrcaPolicy(plain.orca), cases_for("test", 1), np.random.default_rng(0))
+    path = save_records(recs, tmp_path / "open.npz", plain)
+    with np.load(path) as npz:
+        assert not any(k.startswith("obstacle") for k in npz.files)
+    assert load_records(path)[0][0].obstacle_segments.shape == (0, 2, 2)
