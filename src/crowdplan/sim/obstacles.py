@@ -49,26 +49,33 @@ def box(cx: float, cy: float, width: float, height: float) -> np.ndarray:
     return np.array([[cx - w, cy - h], [cx + w, cy - h], [cx + w, cy + h], [cx - w, cy + h]])
 
 
+def _offsets(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Components ``(..., M)`` of the vector from each segment's nearest point to each point.
+
+    Written with plain ufuncs (no einsum or norm): these run many times a step on small arrays.
+    """
+    p = np.asarray(points, dtype=float)
+    ax, ay = segments[:, 0, 0], segments[:, 0, 1]
+    abx, aby = segments[:, 1, 0] - ax, segments[:, 1, 1] - ay
+    len_sq = abx * abx + aby * aby
+    len_sq[len_sq == 0.0] = 1.0  # a degenerate segment is its point (t = 0)
+    apx, apy = p[..., 0, None] - ax, p[..., 1, None] - ay
+    t = (apx * abx + apy * aby) / len_sq
+    np.clip(t, 0.0, 1.0, out=t)
+    return apx - t * abx, apy - t * aby
+
+
 def point_segment_distance(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
     """Distance from each point ``(..., 2)`` to each segment ``(M, 2, 2)``: shape ``(..., M)``."""
-    p = np.asarray(points, dtype=float)[..., None, :]
-    a, b = segments[:, 0], segments[:, 1]
-    ab = b - a
-    len_sq = np.einsum("mi,mi->m", ab, ab)
-    t = np.einsum("...mi,mi->...m", p - a, ab) / np.where(len_sq > 0, len_sq, 1.0)
-    t = np.clip(t, 0.0, 1.0)
-    nearest = a + t[..., None] * ab
-    return np.linalg.norm(p - nearest, axis=-1)
+    dx, dy = _offsets(points, segments)
+    return np.sqrt(dx * dx + dy * dy)
 
 
 def nearest_points(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
     """The nearest point of each segment to each point: ``(..., M, 2)``."""
+    dx, dy = _offsets(points, segments)
     p = np.asarray(points, dtype=float)[..., None, :]
-    a, b = segments[:, 0], segments[:, 1]
-    ab = b - a
-    len_sq = np.einsum("mi,mi->m", ab, ab)
-    t = np.clip(np.einsum("...mi,mi->...m", p - a, ab) / np.where(len_sq > 0, len_sq, 1.0), 0.0, 1.0)
-    return a + t[..., None] * ab
+    return p - np.stack([dx, dy], axis=-1)
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -86,17 +93,15 @@ def sweep_distance(start: np.ndarray, end: np.ndarray, segments: np.ndarray) -> 
     """
     p0 = np.asarray(start, dtype=float)
     p1 = np.asarray(end, dtype=float)
-    if segments.shape[0] == 0:
+    m = segments.shape[0]
+    if m == 0:
         return np.zeros(p0.shape[:-1] + (0,))
-    a, b = segments[:, 0], segments[:, 1]
     path = np.stack([p0, p1], axis=-2)  # (..., 2, 2)
-    d = np.minimum(point_segment_distance(p0, segments), point_segment_distance(p1, segments))
-    ends = np.minimum(
-        point_segment_distance(a, path[..., None, :, :].reshape(-1, 2, 2)),
-        point_segment_distance(b, path[..., None, :, :].reshape(-1, 2, 2)),
-    )  # (M, P): distance of the obstacle's endpoints to each path
-    d = np.minimum(d, ends.T.reshape(d.shape))
+    d = point_segment_distance(path, segments).min(axis=-2)  # the path's ends to each segment
+    ends = point_segment_distance(segments.reshape(-1, 2), path.reshape(-1, 2, 2))  # (2M, P)
+    d = np.minimum(d, ends.reshape(m, 2, -1).min(axis=1).T.reshape(d.shape))  # the segments' ends to the path
     # Proper crossing: the endpoints of each segment lie strictly on opposite sides of the other.
+    a, b = segments[:, 0], segments[:, 1]
     r = (p1 - p0)[..., None, :]
     s = b - a
     q0 = p0[..., None, :]

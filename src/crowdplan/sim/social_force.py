@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from crowdplan.sim.obstacles import nearest_points
+from crowdplan.sim.obstacles import nearest_points, point_segment_distance
 
 TAU_S = 0.5
 V0 = 2.1
@@ -41,7 +41,7 @@ U0 = 10.0
 R_M = 0.2
 BEHIND_WEIGHT = 0.5
 OBSTACLE_RANGE_M = 3.0
-SUBSTEPS = 10
+SUBSTEPS = 5
 
 
 def forces(
@@ -91,7 +91,7 @@ def step_velocities(
 ) -> np.ndarray:
     """Velocities ``(K, 2)`` that carry each human to where the model takes it in one step of ``dt``.
 
-    The model is integrated in ``SUBSTEPS`` explicit Euler sub-steps (0.025 s at
+    The model is integrated in ``SUBSTEPS`` explicit Euler sub-steps (0.05 s at
     dt = 0.25 s; one 0.25 s Euler step of a 0.5 s relaxation overshoots), with
     the other agents moving at their current velocities. The returned velocity
     is the step's mean, so the world's constant-velocity move ends where the
@@ -99,6 +99,9 @@ def step_velocities(
     """
     h = dt / SUBSTEPS
     p, v = pos.copy(), vel.copy()
+    if len(segments) and len(pos):  # only edges that can come within range this step exert a force
+        reach = OBSTACLE_RANGE_M + float(np.max(v_max)) * dt
+        segments = segments[point_segment_distance(pos, segments).min(axis=0) < reach]
     for s in range(SUBSTEPS):
         others = others_pos + others_vel * (s * h)
         every_pos = np.concatenate([p, others])
