@@ -56,3 +56,14 @@ def test_open_worlds_have_no_obstacle_rows_and_vector_envs_carry_them():
     )
     obs, *_ = venv.step(np.zeros(3, dtype=np.int64))
     assert obs["obstacle_mask"].all()
+
+
+def test_rgb_array_render_draws_the_walls():
+    grey = []
+    for world in ({"scene": "corridor"}, {}):
+        env = CrowdNavEnv(config_from_dict({"world": world, "sim": {"n_humans": 2}}), render_mode="rgb_array")
+        env.reset(seed=0)
+        frame = env.render()
+        grey.append(int((frame.reshape(-1, 3) == [0x44, 0x44, 0x44]).all(axis=1).sum()))
+        env.close()
+    assert grey[0] > 200 and grey[1] < 20  # an open scene has a stray antialiased pixel or two of that grey

@@ -90,6 +90,10 @@ class CrowdRenderer:
         self._robot = ax.add_patch(p.Circle((0, 0), 0.3, fc=ROBOT_COLOUR, ec="k", lw=1.2, zorder=3))
         (self._heading,) = ax.plot([], [], color="k", lw=1.2, zorder=4)
         self._time = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=11)
+        from matplotlib.collections import LineCollection
+
+        self._lim = lim
+        self._walls = ax.add_collection(LineCollection([], colors="#444444", linewidths=2.5, zorder=2.5))
 
     def draw(self, state: CrowdState, slot: int = 0) -> np.ndarray | None:
         """Update the artists to ``state[slot]``; an (H, W, 3) uint8 frame in rgb_array mode, else None."""
@@ -102,6 +106,11 @@ class CrowdRenderer:
             circle.center, circle.radius = tuple(pos), float(rad)
         self._human_goals.set_offsets(state.human_goal[slot])
         self._time.set_text(f"t = {float(state.time_s[slot]):.2f} s")
+        segs = state.slot_segments(slot)
+        self._walls.set_segments(segs)
+        lim = max(self._lim, float(np.abs(segs).max()) + 0.5 if len(segs) else 0.0)  # keep the walls in view
+        self.ax.set_xlim(-lim, lim)
+        self.ax.set_ylim(-lim, lim)
         if self.mode == "human":
             self.fig.canvas.draw_idle()
             self._plt.pause(1.0 / self.fps)
