@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from crowdplan.config import Config
+from crowdplan.envs.observation import n_observed_obstacles
 from crowdplan.envs.rewards import TERMS, reward_terms, total_reward
 from crowdplan.policies.base import Observation, Policy
 from crowdplan.scenarios import case_rng, sample_episode
@@ -107,6 +108,7 @@ def run_episodes(
     b = min(batch_size, len(queue))
     world = CrowdWorld(cfg.sim, cfg.orca, b, cfg.world)
     dt, dd = cfg.sim.time_step_s, cfg.sim.discomfort_dist_m
+    n_obstacles = n_observed_obstacles(cfg.world)
     buffers: list[_Buffer | None] = [None] * b
     results: dict[int, EpisodeRecord] = {}
     next_case = 0
@@ -132,7 +134,10 @@ def run_episodes(
         rows = np.flatnonzero(active)
         robot_all = world.state.robot_full()
         humans_all = world.state.humans_observable()
-        obs = Observation(robot_all[rows], humans_all[rows], dt, cfg.sim.turn_limit)
+        obstacles = None
+        if n_obstacles:
+            obstacles = world.state.obstacle_entities(n_obstacles)[0][rows]
+        obs = Observation(robot_all[rows], humans_all[rows], dt, cfg.sim.turn_limit, obstacles)
         t0 = time.perf_counter()
         out = policy.act(obs, rng)
         if stats is not None:

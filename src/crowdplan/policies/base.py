@@ -17,19 +17,25 @@ class Observation:
         humans: human observable states (B, N, 5), layout :data:`crowdplan.types.HUMAN_FIELDS`.
         time_step_s: control period, needed by lookahead models.
         max_turn_rad: a unicycle robot's largest heading change per step; None if holonomic.
+        obstacles: in scenes with static obstacles, the robot's nearest obstacle edges as static
+            entities (B, K, 5) in the human layout, zero rows past each scene's edges
+            (:meth:`crowdplan.sim.CrowdState.obstacle_entities`, docs/world.md); None in open scenes.
+            No shipped policy reads them yet.
     """
 
     robot: np.ndarray
     humans: np.ndarray
     time_step_s: float
     max_turn_rad: float | None = None
+    obstacles: np.ndarray | None = None
 
     @property
     def batch_size(self) -> int:
         return self.robot.shape[0]
 
     def select(self, rows: np.ndarray) -> Observation:
-        return Observation(self.robot[rows], self.humans[rows], self.time_step_s, self.max_turn_rad)
+        obstacles = None if self.obstacles is None else self.obstacles[rows]
+        return Observation(self.robot[rows], self.humans[rows], self.time_step_s, self.max_turn_rad, obstacles)
 
 
 @dataclass
@@ -65,7 +71,7 @@ def nearest_humans(obs: Observation, n: int) -> Observation:
         return obs
     order = nearest_first(obs.robot, obs.humans)[:, :n]
     humans = np.take_along_axis(obs.humans, order[..., None], axis=1)
-    return Observation(obs.robot, humans, obs.time_step_s, obs.max_turn_rad)
+    return Observation(obs.robot, humans, obs.time_step_s, obs.max_turn_rad, obs.obstacles)
 
 
 @runtime_checkable
