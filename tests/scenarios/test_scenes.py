@@ -156,3 +156,29 @@ def test_no_human_is_ever_inside_an_obstacle_over_1000_episodes():
     sim = SimConfig(n_humans=6, time_limit_s=15.0)
     for k, world_cfg in enumerate(OBSTACLE_CROWDS):
         assert run_checked(world_cfg, sim, range(1000 + k * 250, 1000 + (k + 1) * 250)) >= -1e-6
+
+
+def test_size_and_width_settings_shape_the_scene():
+    boxes = sample_episode(
+        case_rng("test", 0), SIM, "test", WorldConfig(scene="random_obstacles", obstacle_size_m=(0.3, 0.3))
+    )
+    for b in boxes.obstacles:  # square boxes; drawn sides of 0.3 m give a 0.3 m square
+        np.testing.assert_allclose(np.ptp(b, axis=0), [0.3, 0.3])
+    wide = sample_episode(case_rng("test", 0), SIM, "test", WorldConfig(scene="corridor", corridor_width_m=6.0))
+    assert np.abs(np.concatenate(wide.obstacles)[:, 1]).max() == 3.0
+
+
+def test_speed_and_radius_ranges_are_drawn_per_human():
+    world = WorldConfig(human_v_pref_range=(0.5, 0.7), human_radius_range=(0.2, 0.25))
+    spec = sample_episode(case_rng("test", 0), SimConfig(n_humans=8), "test", world)
+    assert ((0.5 <= spec.human_v_pref) & (spec.human_v_pref <= 0.7)).all() and len(set(spec.human_v_pref)) == 8
+    assert ((0.2 <= spec.human_radius_m) & (spec.human_radius_m <= 0.25)).all()
+
+
+def test_a_user_tracks_file_and_its_frame_period(tmp_path):
+    path = tmp_path / "walk.txt"
+    path.write_text("".join(f"{10 * k} 1 {-2.0 + 0.5 * k} 3.0\n" for k in range(9)))  # 0.5 m per frame period
+    world = WorldConfig(human_models=("replay",), model_shares=(1.0,), tracks_file=str(path), tracks_frame_s=1.0)
+    spec = sample_episode(case_rng("test", 0), SimConfig(n_humans=1), "test", world)
+    steps = np.diff(spec.human_tracks[0], axis=0)
+    np.testing.assert_allclose(steps, np.tile([0.125, 0.0], (len(steps), 1)))  # 0.5 m/s at 0.25 s steps
