@@ -15,7 +15,9 @@ import importlib  # noqa: E402
 import sys  # noqa: E402
 
 # Subcommand modules under crowdplan.cli; each has add_parser(sub) that sets ``func``.
-COMMANDS = ("evaluate", "train", "reproduce", "demo", "render", "plot", "report", "ship", "sweep", "aggregate")
+COMMANDS = (
+    "evaluate", "benchmark", "train", "reproduce", "demo", "render", "plot", "report", "ship", "sweep", "aggregate",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
