@@ -152,7 +152,10 @@ class CrowdNavEnv(gym.Env):
     | 13+5i       | human i radius                       | m     |
 
     ``observation="structured"``: ``Dict(robot=Box(9,), humans=Box(N, 5), mask=Box(N,))``,
-    the same numbers with a 1/0 mask of real humans (all ones for a fixed crowd).
+    the same numbers with a 1/0 mask of real humans (all ones for a fixed crowd). In a scene
+    with static obstacles (config ``[world]``, docs/world.md) it also holds
+    ``obstacles=Box(K, 5)`` and ``obstacle_mask=Box(K,)``: the robot's K nearest obstacle
+    edges as their nearest points in the human layout, at rest and of zero radius.
 
     ## Action Space
     ``Discrete(81)``: 0 is stop; ``1 + 5h + s`` moves at heading ``h * 22.5`` degrees and
@@ -173,8 +176,8 @@ class CrowdNavEnv(gym.Env):
     the same crowd that ``crowdplan evaluate`` uses for case i.
 
     ## Episode End
-    ``terminated``: the robot collides with a human (at any time within the step) or
-    reaches its goal. ``truncated``: the time limit (25 s = 100 steps) passes first.
+    ``terminated``: the robot collides with a human or an obstacle (at any time within the
+    step) or reaches its goal. ``truncated``: the time limit (25 s = 100 steps) passes first.
 
     ## Info
     ``outcome`` (:class:`~crowdplan.types.Outcome`), ``reward_terms`` ({name: float}),
