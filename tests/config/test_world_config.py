@@ -29,7 +29,10 @@ from crowdplan.config import ConfigError, WorldConfig, config_from_dict, load_co
         ({"human_radius_range": [0.3]}, "world.human_radius_range: give two numbers"),
         ({"group_size": 0}, "world.group_size: must be between 1 and 5"),
         ({"tracks_file": 3}, "world.tracks_file: expected a string"),
-        ({"tracks_frame_s": 0}, "world.tracks_frame_s: must be positive"),
+        ({"tracks_frame_s": 0}, "world.tracks_frame_s: must lie in (0, 60] seconds"),
+        ({"human_v_pref_range": [1.0, 20.0]}, "world.human_v_pref_range: high must be at most 10"),
+        ({"obstacles": [[0, 0, 1e6, 0]]}, "world.obstacles[0]: coordinates lie within +-1000 m"),
+        ({"obstacles": [[0, 0, 1, 0]] * 201}, "world.obstacles: at most 200 obstacles"),
         ({"doors": 2}, "unknown config key 'world.doors'"),
     ],
 )
@@ -70,3 +73,8 @@ def test_every_key_round_trips_through_toml(tmp_path):
 def test_overrides_set_world_keys():
     cfg = load_config(None, ["world.scene=corridor", 'world.human_models=["standing"]', "world.model_shares=[1]"])
     assert cfg.world.scene == "corridor" and cfg.world.human_models == ("standing",)
+
+
+def test_many_obstacles_are_allowed():
+    cfg = config_from_dict({"world": {"obstacles": [[k, 0, k + 0.5, 0] for k in range(40)]}})
+    assert len(cfg.world.obstacles) == 40

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from crowdplan.cli.common import int_in, positive_int
 from crowdplan.config import load_config
 
 
@@ -12,8 +13,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--policy", default="orca", help="orca, dvl, sarl, a2cmp, a2cmp_attention or straight")
     p.add_argument("--model", help="run folder, checkpoint or name of shipped weights (default: the shipped weights)")
     p.add_argument("--cells", help="comma-separated cells to run (default: all; an unknown name lists them)")
-    p.add_argument("--episodes", type=int, default=100, help="test cases per cell (default 100)")
-    p.add_argument("--batch", type=int, default=10, help="episodes stepped at once (default 10)")
+    p.add_argument("--episodes", type=positive_int, default=100, help="test cases per cell (default 100)")
+    p.add_argument("--batch", type=int_in(1, 4096), default=10, help="episodes stepped at once (default 10)")
     p.add_argument("--out", help="folder for <policy>.json and <policy>.md (default: print the table only)")
     p.add_argument("--config", help="TOML file of settings the cells start from (defaults: the paper's)")
     p.add_argument(
@@ -28,15 +29,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from crowdplan.errors import CrowdplanError
-    from crowdplan.evaluation.benchmark import check_out_dir, run_benchmark, select_cells, to_markdown, write_results
+    from crowdplan.evaluation.benchmark import run_benchmark, select_cells, to_markdown, write_results
+    from crowdplan.paths import check_output_dir
     from crowdplan.policies.registry import make_policy
 
-    if args.episodes < 1 or args.batch < 1:
-        raise CrowdplanError("--episodes and --batch must be at least 1")
     cells = select_cells(args.cells)
-    if args.out:
-        check_out_dir(args.out)
+    if args.out:  # before any work
+        check_output_dir(args.out, "--out folder")
     base = load_config(args.config, args.overrides)
 
     def policy_for(cfg):

@@ -112,17 +112,9 @@ def to_markdown(policy: str, result: dict) -> str:
     return "\n".join(lines)
 
 
-def check_out_dir(out_dir: str | Path) -> Path:
-    """The results folder, refused before any work if it names an existing file."""
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise BenchmarkError(f"--out {str(out)!r} is a file; give a folder for the benchmark results")
-    return out
-
-
 def write_results(policy: str, result: dict, out_dir: str | Path) -> tuple[Path, Path]:
     """``<policy>.json`` and ``<policy>.md`` in ``out_dir`` (created if missing)."""
-    out = check_out_dir(out_dir)
+    out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     json_path, md_path = out / f"{policy}.json", out / f"{policy}.md"
     json_path.write_text(json.dumps({"policy": policy, **result}, indent=2, allow_nan=True) + "\n")
