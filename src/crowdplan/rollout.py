@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from crowdplan.config import Config
+from crowdplan.envs.observation import n_observed_obstacles
 from crowdplan.envs.rewards import TERMS, reward_terms, total_reward
 from crowdplan.policies.base import Observation, Policy
 from crowdplan.scenarios import case_rng, sample_episode
@@ -48,6 +49,7 @@ class EpisodeRecord:
     time_s: float
     time_step_s: float
     extras: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (T, ...)
+    obstacle_segments: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 2)))  # (M, 2, 2) static edges
 
     @property
     def steps(self) -> int:
@@ -104,8 +106,9 @@ def run_episodes(
     if not queue:
         return []
     b = min(batch_size, len(queue))
-    world = CrowdWorld(cfg.sim, cfg.orca, b)
+    world = CrowdWorld(cfg.sim, cfg.orca, b, cfg.world)
     dt, dd = cfg.sim.time_step_s, cfg.sim.discomfort_dist_m
+    n_obstacles = n_observed_obstacles(cfg.world)
     buffers: list[_Buffer | None] = [None] * b
     results: dict[int, EpisodeRecord] = {}
     next_case = 0
@@ -116,7 +119,7 @@ def run_episodes(
             buffers[slot] = None
             return
         case = queue[next_case]
-        spec = sample_episode(case_rng(case.phase, case.index, case.seed), cfg.sim, case.phase)
+        spec = sample_episode(case_rng(case.phase, case.index, case.seed), cfg.sim, case.phase, cfg.world)
         world.reset(slot, spec)
         buffers[slot] = _Buffer(case=case, goals=spec.human_goal.copy(), order=next_case)
         next_case += 1
@@ -131,7 +134,10 @@ def run_episodes(
         rows = np.flatnonzero(active)
         robot_all = world.state.robot_full()
         humans_all = world.state.humans_observable()
-        obs = Observation(robot_all[rows], humans_all[rows], dt, cfg.sim.turn_limit)
+        obstacles = None
+        if n_obstacles:
+            obstacles = world.state.obstacle_entities(n_obstacles)[0][rows]
+        obs = Observation(robot_all[rows], humans_all[rows], dt, cfg.sim.turn_limit, obstacles)
         t0 = time.perf_counter()
         out = policy.act(obs, rng)
         if stats is not None:
@@ -190,6 +196,7 @@ def _finish(buf: _Buffer, world: CrowdWorld, slot: int, outcome: Outcome, dt: fl
         time_s=float(world.steps[slot] * dt),
         time_step_s=dt,
         extras=extras,
+        obstacle_segments=world.state.slot_segments(slot).copy(),
     )
 
 

@@ -17,7 +17,14 @@ from gymnasium import spaces
 
 from crowdplan.config import Config, apply_overrides, config_from_dict, config_to_dict
 from crowdplan.envs.actions import ActionSet
-from crowdplan.envs.observation import FLAT, check_observation_kind, encode, observation_space, select
+from crowdplan.envs.observation import (
+    FLAT,
+    check_observation_kind,
+    encode,
+    n_observed_obstacles,
+    observation_space,
+    select,
+)
 from crowdplan.envs.rewards import TERMS, reward_terms, total_reward
 from crowdplan.errors import CrowdplanError
 from crowdplan.scenarios import PHASES, case_rng, sample_episode
@@ -60,7 +67,7 @@ def draw_episode(np_random: np.random.Generator, cfg: Config, phase: str, case: 
     scenario's rejection sampling needed.
     """
     rng = case_rng(phase, case) if case is not None else np.random.default_rng(int(np_random.integers(2**63 - 1)))
-    return sample_episode(rng, cfg.sim, phase)
+    return sample_episode(rng, cfg.sim, phase, cfg.world)
 
 
 def check_actions(actions: Any, action_set: ActionSet, batch_size: int) -> np.ndarray:
@@ -141,7 +148,10 @@ class CrowdNavEnv(gym.Env):
     | 13+5i       | human i radius                       | m     |
 
     ``observation="structured"``: ``Dict(robot=Box(9,), humans=Box(N, 5), mask=Box(N,))``,
-    the same numbers with a 1/0 mask of real humans (all ones for a fixed crowd).
+    the same numbers with a 1/0 mask of real humans (all ones for a fixed crowd). In a scene
+    with static obstacles (config ``[world]``, docs/world.md) it also holds
+    ``obstacles=Box(K, 5)`` and ``obstacle_mask=Box(K,)``: the robot's K nearest obstacle
+    edges as their nearest points in the human layout, at rest and of zero radius.
 
     ## Action Space
     ``Discrete(81)``: 0 is stop; ``1 + 5h + s`` moves at heading ``h * 22.5`` degrees and
@@ -162,8 +172,8 @@ class CrowdNavEnv(gym.Env):
     the same crowd that ``crowdplan evaluate`` uses for case i.
 
     ## Episode End
-    ``terminated``: the robot collides with a human (at any time within the step) or
-    reaches its goal. ``truncated``: the time limit (25 s = 100 steps) passes first.
+    ``terminated``: the robot collides with a human or an obstacle (at any time within the
+    step) or reaches its goal. ``truncated``: the time limit (25 s = 100 steps) passes first.
 
     ## Info
     ``outcome`` (:class:`~crowdplan.types.Outcome`), ``reward_terms`` ({name: float}),
@@ -206,8 +216,9 @@ class CrowdNavEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / self.cfg.sim.time_step_s))}
         self.actions = ActionSet(self.cfg.actions, self.cfg.sim)
         self.action_space = spaces.Discrete(self.actions.n)
-        self.observation_space = observation_space(self.observation, self.cfg.sim)
-        self._world = CrowdWorld(self.cfg.sim, self.cfg.orca, 1)
+        self.observation_space = observation_space(self.observation, self.cfg.sim, self.cfg.world)
+        self._n_obstacles = n_observed_obstacles(self.cfg.world)
+        self._world = CrowdWorld(self.cfg.sim, self.cfg.orca, 1, self.cfg.world)
         self._running = False
         self._renderer = None
         self.case: int | None = None  # the indexed case being run, if any
@@ -234,7 +245,7 @@ class CrowdNavEnv(gym.Env):
         }
         if self.render_mode == "human":
             self.render()
-        return select(encode(self._world.state, self.observation), 0), info
+        return select(encode(self._world.state, self.observation, self._n_obstacles), 0), info
 
     def step(self, action):
         if not self._running:
@@ -252,7 +263,8 @@ class CrowdNavEnv(gym.Env):
         }
         if self.render_mode == "human":
             self.render()
-        return select(encode(self._world.state, self.observation), 0), float(reward[0]), terminated, truncated, info
+        obs = select(encode(self._world.state, self.observation, self._n_obstacles), 0)
+        return obs, float(reward[0]), terminated, truncated, info
 
     def render(self):
         if self.render_mode is None:
