@@ -22,8 +22,10 @@ COMMANDS = (
 
 def build_parser() -> argparse.ArgumentParser:
     from crowdplan.cli.common import Parser
+    from crowdplan.provenance import crowdplan_version
 
     parser = Parser(prog="crowdplan", description="Robot motion planning in dense, dynamic crowds.")
+    parser.add_argument("--version", action="version", version=f"crowdplan {crowdplan_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in COMMANDS:
         importlib.import_module(f"crowdplan.cli.{name}").add_parser(sub)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import platform
 import shutil
 import sys
 import time
@@ -12,6 +11,8 @@ from typing import Any
 
 from crowdplan.config import Config, save_config
 from crowdplan.errors import CrowdplanError
+from crowdplan.provenance import provenance
+from crowdplan.training.tracking import open_tracker
 
 
 class RunDirError(CrowdplanError):
@@ -41,7 +42,7 @@ def prepare_run_dir(path: str | Path, cfg: Config, algo: str, resume: bool, over
         "seed": cfg.seed,
         "command": " ".join(sys.argv),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
-        "python": platform.python_version(),
+        **provenance(),  # versions, git commit, host
     }
     (path / "run.json").write_text(json.dumps(info, indent=2) + "\n")
     return path
@@ -59,15 +60,19 @@ class MetricsWriter:
         elif keep_until_episode is None and self.path.exists():
             self.path.unlink()
         self._fh = open(self.path, "a")
+        self._tracker = open_tracker(self.path, keep_until_episode)  # TensorBoard, when installed
 
     def write(self, row: dict[str, Any]) -> None:
         self._fh.write(json.dumps(row) + "\n")
+        self._tracker.write(row)
 
     def flush(self) -> None:
         self._fh.flush()
+        self._tracker.flush()
 
     def close(self) -> None:
         self._fh.close()
+        self._tracker.close()
 
 
 def read_jsonl(path: str | Path) -> list[dict]:
