@@ -105,7 +105,7 @@ def save_records(records: Sequence[EpisodeRecord], path: str | Path, cfg: Config
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
         with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
+            np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]  # numpy's stub reads ** as allow_pickle
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

@@ -151,6 +151,7 @@ def run_episodes(
         )
         for j, slot in enumerate(rows.tolist()):
             buf = buffers[slot]
+            assert buf is not None  # every stepped slot holds an episode
             buf.robot.append(robot_all[slot])
             buf.humans.append(humans_all[slot])
             buf.vel.append(vel[slot])

@@ -35,7 +35,7 @@ class ActionSet:
             speeds = i / cfg.n_speeds  # paper: i/5 v_pref
         else:
             speeds = (np.exp(i / cfg.n_speeds) - 1.0) / (np.e - 1.0)  # CrowdNav's exponential spacing
-        if self.relative:
+        if turn is not None:  # unicycle: turns relative to the heading
             headings = np.linspace(-turn, turn, cfg.n_headings) if cfg.n_headings > 1 else np.zeros(1)
         else:
             headings = np.arange(cfg.n_headings) * 2.0 * np.pi / cfg.n_headings
