@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -150,5 +149,7 @@ def fill_markers(text: str, spec: dict, data_dir: Path) -> str:
             continue
         body, used = render_table(table, data_dir)
         block = begin + "\n" + body + ("\n\n" + legend(used) if used else "") + "\n" + end
-        text = re.sub(re.escape(begin) + r".*?" + re.escape(end), lambda _m, b=block: b, text, flags=re.S)
+        start = text.index(begin)
+        stop = text.index(end, start) + len(end) if end in text[start:] else start + len(begin)
+        text = text[:start] + block + text[stop:]
     return text
