@@ -32,7 +32,7 @@ def test_sdist_contains_tests_and_license(tmp_path):
         text=True,
         timeout=300,
     )
-    if out.returncode != 0 and "setuptools" in out.stderr and "not satisfied" in out.stderr:
+    if out.returncode != 0 and "Missing dependencies" in out.stdout + out.stderr:
         pytest.skip("this environment lacks the build backend")
     assert out.returncode == 0, out.stderr[-2000:]
     (sdist,) = tmp_path.glob("crowdplan-*.tar.gz")
