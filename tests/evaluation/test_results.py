@@ -13,6 +13,7 @@ from crowdplan.evaluation.results import (
     aggregate,
     fill_markers,
     load_spec,
+    missing_files,
     render_table,
     results_markdown,
 )
@@ -87,7 +88,7 @@ def test_split_table_marks_recorded_entries_and_shows_the_paper(tmp_path):
 def test_markdown_lists_only_measured_commands(tmp_path):
     spec = _data(tmp_path)
     text = results_markdown(spec, tmp_path)
-    assert "- `crowdplan x`" in text and "| one | 1 | 0.976 / 0.024 / 0.000 / 10.38 s | – |" in text
+    assert "- `crowdplan x`" in text and "| one | 1 | 0.976 / 0.024 / 0.000 / 10.38 s | not measured |" in text
     assert text.count("† recorded when the run was made") == 1
 
 
@@ -96,15 +97,19 @@ def test_markers_are_refilled_and_the_rest_kept(tmp_path):
     readme = "intro\n<!-- results:lb -->\nold numbers\n<!-- /results:lb -->\nafter\n"
     out = fill_markers(readme, spec, tmp_path)
     assert "old numbers" not in out and out.startswith("intro\n") and out.endswith("after\n")
-    assert "| one | 1 | 0.976 / 0.024 / 0.000 / 10.38 s | – |" in out
+    assert "| one | 1 | 0.976 / 0.024 / 0.000 / 10.38 s | not measured |" in out
     assert fill_markers(out, spec, tmp_path) == out
 
 
-def test_missing_summary_file_is_a_clear_error(tmp_path):
+def test_missing_summary_file_is_a_clear_error_in_table3_and_not_measured_elsewhere(tmp_path):
     spec = _data(tmp_path)
     (tmp_path / "notes" / "a2.json").unlink()
     with pytest.raises(ResultsError, match="a2.json' is missing"):
         render_table(spec["tables"][0], tmp_path)
+    (tmp_path / "measured" / "a.json").unlink()
+    assert missing_files(spec, tmp_path) == ["measured/a", "notes/a2"]
+    body, _ = render_table(spec["tables"][1], tmp_path)
+    assert body.splitlines()[-1] == "| one | – | not measured | not measured |"
 
 
 def test_cli_writes_then_checks(tmp_path, capsys):

@@ -18,10 +18,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from crowdplan.evaluation.results import fill_markers, load_spec, results_markdown
+    import sys
+
+    from crowdplan.evaluation.results import fill_markers, load_spec, missing_files, results_markdown
 
     data = Path(args.data)
     spec = load_spec(data)
+    missing = missing_files(spec, data)
+    if missing:
+        print(
+            f"crowdplan: {len(missing)} summary file(s) missing, shown as not measured: {', '.join(missing)}",
+            file=sys.stderr,
+        )
     targets = {Path(args.out): results_markdown(spec, data)}
     readme = Path(args.readme)
     if readme.is_file():

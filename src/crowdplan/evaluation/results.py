@@ -40,6 +40,12 @@ class Cell:
     marks: str
 
 
+def missing_files(spec: dict, data_dir: Path) -> list[str]:
+    """Summary files the spec names that do not exist (their cells read "not measured")."""
+    refs = [r for t in spec["tables"] for row in t["rows"] for refs in row["cells"].values() for r in refs]
+    return sorted({r for r in refs if not (data_dir / f"{r}.json").is_file()})
+
+
 def load_entry(data_dir: Path, ref: str) -> dict:
     path = data_dir / f"{ref}.json"
     if not path.is_file():
@@ -96,10 +102,12 @@ def render_table(spec: dict, data_dir: Path) -> tuple[str, set[str]]:
         cells = {}
         for col in columns:
             refs = row["cells"].get(col, [])
+            if layout != "split" and not all((data_dir / f"{r}.json").is_file() for r in refs):
+                refs = []  # a cell is measured whole or not at all: no mean over the seeds that happen to exist
             entries = [load_entry(data_dir, r) for r in refs]
             used |= {e["source"] for e in entries if e.get("source", "measured") != "measured"}
             cells[col] = aggregate(entries) if entries else None
-        seeds = row.get("seeds") or str(max((c.n for c in cells.values() if c), default=0))
+        seeds = row.get("seeds") or str(max((c.n for c in cells.values() if c), default=0) or "–")
         if layout == "split":
             c = cells[columns[0]]
             assert c is not None, f"row {row['label']!r} has no summary file"
@@ -108,7 +116,7 @@ def render_table(spec: dict, data_dir: Path) -> tuple[str, set[str]]:
             vals = [_with_std(c, k, 3) for k in RATES] + [_with_std(c, "nav_time_s", 2)]
             lines.append("| " + " | ".join([row["label"] + c.marks, seeds, *vals, paper_txt]) + " |")
         else:
-            vals = [_compact(c) if c else "–" for c in cells.values()]
+            vals = [_compact(c) if c else "not measured" for c in cells.values()]
             lines.append("| " + " | ".join([row["label"], seeds, *vals]) + " |")
     return "\n".join(lines), used
 
@@ -132,7 +140,8 @@ def results_markdown(spec: dict, data_dir: Path) -> str:
         out += [f"## {table['title']}", "", table["about"], "", body, ""]
         if used:
             out += [legend(used), ""]
-        entries = [load_entry(data_dir, r) for row in table["rows"] for refs in row["cells"].values() for r in refs]
+        refs = [r for row in table["rows"] for refs in row["cells"].values() for r in refs]
+        entries = [load_entry(data_dir, r) for r in refs if (data_dir / f"{r}.json").is_file()]
         commands = sorted(
             {e["command"] for e in entries if e.get("source", "measured") == "measured" and e.get("command")}
         )
