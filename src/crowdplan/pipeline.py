@@ -10,14 +10,18 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import signal
 import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
 from crowdplan.config import Config, save_config
+from crowdplan.config.legacy import load_stored_config
 from crowdplan.errors import CrowdplanError
 from crowdplan.training.checkpoint import CheckpointError, load_checkpoint
+from crowdplan.training.logs import write_atomic
+from crowdplan.training.runs import open_run
 
 STAGES = ("dvl", "a2cmp", "a2cmp_noil", "evaluate", "figures", "report")
 EVAL_POLICIES = ("orca", "straight", "dvl", "a2cmp", "a2cmp_noil", "a2cmp_sampled")
@@ -55,37 +59,22 @@ class Pipeline:
         # The ablation needs no teacher, so it can train beside DVL on a second core.
         self.parallel = parallel and (os.cpu_count() or 1) >= 2
         self._side = None
-        state_file = self.out / "pipeline.json"
-        if self.out.exists() and any(self.out.iterdir()):
-            if resume:
-                if not state_file.is_file():
-                    raise CrowdplanError(
-                        f"cannot resume {str(self.out)!r}: it is not a reproduce folder (no pipeline.json)"
-                    )
-            elif overwrite:
-                import shutil
-
-                shutil.rmtree(self.out)
+        self.folder = open_run(self.out, "reproduce", resume, overwrite)
+        try:
+            if self.folder.fresh:
+                self.state = {"seed": cfg.seed, "episodes": episodes, "stages": {}, "seconds": {}}
+                save_config(cfg, self.out / "config.toml")
+                self._write_state()
             else:
-                raise CrowdplanError(
-                    f"folder {str(self.out)!r} already exists; "
-                    "pass --resume to continue it or --overwrite to start again"
-                )
-        self.out.mkdir(parents=True, exist_ok=True)
-        if state_file.is_file() and resume:
-            self.state = json.loads(state_file.read_text())
-            from crowdplan.config.legacy import load_stored_config
-
-            self.cfg = load_stored_config(self.out / "config.toml")
-        else:
-            self.state = {"seed": cfg.seed, "episodes": episodes, "stages": {}, "seconds": {}}
-            save_config(cfg, self.out / "config.toml")
-            self._write_state()
+                self.state = _read_state(self.out)
+                self.cfg = load_stored_config(self.out / "config.toml")
+                self.episodes = int(self.state.get("episodes", episodes))  # the run's own count, as its config
+        except BaseException:
+            self.folder.release()
+            raise
 
     def _write_state(self) -> None:
-        tmp = self.out / "pipeline.json.tmp"
-        tmp.write_text(json.dumps(self.state, indent=2) + "\n")
-        tmp.replace(self.out / "pipeline.json")
+        write_atomic(self.out / "pipeline.json", json.dumps(self.state, indent=2) + "\n")
 
     def _say(self, msg: str) -> None:
         if self.progress:
@@ -95,9 +84,9 @@ class Pipeline:
         """Run every unfinished stage; returns the report path."""
         t_all = time.perf_counter()
         done = self.state["stages"]
-        if self.parallel and done.get("dvl") != "done" and done.get("a2cmp_noil") != "done":
-            self._start_ablation()
         try:
+            if self.parallel and done.get("dvl") != "done" and done.get("a2cmp_noil") != "done":
+                self._start_ablation()
             for stage in STAGES:
                 if done.get(stage) == "done":
                     self._say(f"{stage}: done already")
@@ -108,12 +97,13 @@ class Pipeline:
                 done[stage] = "done"
                 self.state["seconds"][stage] = self.state["seconds"].get(stage, 0.0) + time.perf_counter() - t0
                 self._write_state()
+            self.state["seconds"]["total_this_call"] = time.perf_counter() - t_all
+            self._write_state()
         finally:
             if self._side is not None and self._side.is_alive():
                 self._side.terminate()  # its last checkpoint stays; --resume continues it
                 self._side.join()
-        self.state["seconds"]["total_this_call"] = time.perf_counter() - t_all
-        self._write_state()
+            self.folder.release()
         return self.out / "report.html"
 
     # -- training stages -----------------------------------------------------------------------
@@ -148,7 +138,9 @@ class Pipeline:
         self._say(f"a2cmp_noil: training alongside dvl (log: {log})")
         ctx = multiprocessing.get_context("spawn")  # a fresh interpreter: no inherited BLAS or torch threads
         self._side = ctx.Process(
-            target=_train_logged, args=(self._ablation_cfg(), self.out / "a2cmp_noil", log), daemon=True
+            target=_train_logged,
+            args=(self._ablation_cfg(), self.out / "a2cmp_noil", log, os.getpid()),
+            daemon=True,
         )
         self._side.start()
 
@@ -222,8 +214,13 @@ class Pipeline:
         write_report(self.out, self.out / "report.html", progress=self.progress)
 
 
-def _train_logged(cfg: Config, run_dir: Path, log: Path) -> None:
-    """A training stage in a child process, its output in ``log``; resumes a partial run."""
+def _train_logged(cfg: Config, run_dir: Path, log: Path, parent_pid: int) -> None:
+    """A training stage in a child process, its output in ``log``; resumes a partial run.
+
+    The child dies with its parent (:func:`die_with_parent`): an orphan would keep writing
+    the run folder while a later ``--resume`` starts another writer beside it.
+    """
+    die_with_parent(parent_pid)
     from crowdplan.training.train import train
 
     with open(log, "a", buffering=1) as fh:
@@ -231,6 +228,62 @@ def _train_logged(cfg: Config, run_dir: Path, log: Path) -> None:
         status = run_status(run_dir)
         if status != "done":
             train("a2cmp", cfg, run_dir, resume=status == "partial", overwrite=False, teacher=None, progress=False)
+
+
+def die_with_parent(parent_pid: int, poll_s: float = 0.5) -> None:
+    """End this process as soon as ``parent_pid`` is gone, however it went (SIGTERM, SIGKILL, crash).
+
+    Linux: the kernel sends SIGTERM at the parent's death (``PR_SET_PDEATHSIG``). Everywhere,
+    a daemon thread also polls the parent pid, which changes when the parent dies (the
+    child is re-parented), in case the signal is unavailable or the parent died first.
+    """
+    import threading
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent_pid:  # died before the signal was armed
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(poll_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
+def check_resumable(out: Path, cfg: Config, episodes: int) -> None:
+    """Refuse to continue a reproduce folder under other settings or another test-case count than asked."""
+    state = _read_state(out)
+    if load_stored_config(out / "config.toml") != cfg:
+        raise CrowdplanError(
+            f"{str(out)!r} was started with other settings (its config.toml); pass the same settings, "
+            "or another --out"
+        )
+    if int(state.get("episodes", -1)) != episodes:
+        raise CrowdplanError(
+            f"{str(out)!r} evaluates {state.get('episodes')} test cases per policy, not {episodes}; "
+            f"pass --episodes {state.get('episodes')} or another --out"
+        )
+
+
+def _read_state(out: Path) -> dict:
+    """pipeline.json of a run being resumed, or a one-line error."""
+    try:
+        state = json.loads((out / "pipeline.json").read_text())
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError):
+        state = None
+    if not isinstance(state, dict) or not isinstance(state.get("stages"), dict):
+        raise CrowdplanError(
+            f"cannot resume {str(out)!r}: its pipeline.json is missing or damaged; start again with --overwrite"
+        )
+    state.setdefault("seconds", {})
+    return state
 
 
 def _jsonable(obj):

@@ -76,3 +76,80 @@ def test_serial_reproduce_trains_the_ablation_in_process(tmp_path):
     state = json.loads((out / "pipeline.json").read_text())
     assert state["stages"]["a2cmp_noil"] == "done" and "a2cmp_noil_alongside_dvl" not in state["seconds"]
     assert reproduce.run_status(out / "a2cmp_noil") == "done"
+
+
+@pytest.mark.parametrize("command", ["train", "reproduce"])
+def test_overwrite_never_deletes_a_folder_crowdplan_did_not_create(tmp_path, capsys, command):
+    victim = tmp_path / "victim"
+    (victim / "sub").mkdir(parents=True)
+    (victim / "important.txt").write_text("x")
+    args = ["train", "dvl"] if command == "train" else ["reproduce", "--quick"]
+    assert main([*args, "--config", QUICK, "--out", str(victim), "--overwrite", "--quiet"]) == 2
+    assert "not a crowdplan run folder" in _err_line(capsys)
+    assert (victim / "important.txt").read_text() == "x" and (victim / "sub").is_dir()
+
+
+@pytest.mark.parametrize(
+    "flags",
+    [["--set", "dvl.rl_episodes=3"], ["--seed", "4"], ["--humans", "7"], ["--config", QUICK], ["--invisible"]],
+)
+def test_resume_refuses_settings_flags(tmp_path, capsys, flags):
+    run = tmp_path / "run"
+    assert main(["train", "dvl", "--resume", str(run), *flags]) == 2
+    err = _err_line(capsys)
+    assert "its own settings" in err and flags[0].split("=")[0] in err
+    assert main(["reproduce", "--resume", "--out", str(run), *flags]) == 2
+    assert "its own settings" in _err_line(capsys)
+    assert main(["reproduce", "--resume", "--out", str(run), "--episodes", "3"]) == 2
+    assert "--episodes" in _err_line(capsys)
+
+
+def test_quick_composes_with_a_config_file_and_evaluates_few_cases(tmp_path, monkeypatch):
+    from crowdplan.training import reproduce
+
+    monkeypatch.setattr(reproduce.Pipeline, "run", lambda self: self.out / "report.html")
+    mine = tmp_path / "mine.toml"
+    mine.write_text("[sim]\nn_humans = 7\n\n[dvl]\nrl_episodes = 5000\n")
+    assert main(["reproduce", "--quick", "--config", str(mine), "--out", str(tmp_path / "q"), "--quiet"]) == 0
+    cfg = load_config(tmp_path / "q" / "config.toml")
+    quick = load_config(QUICK)
+    assert cfg.sim.n_humans == 7  # the file's setting
+    assert cfg.dvl.rl_episodes == quick.dvl.rl_episodes and cfg.a2cmp.il_episodes == quick.a2cmp.il_episodes
+    assert json.loads((tmp_path / "q" / "pipeline.json").read_text())["episodes"] == quick.eval.episodes <= 20
+    args = ["reproduce", "--quick", "--episodes", "3", "--set", "dvl.rl_episodes=4", "--out", str(tmp_path / "e")]
+    assert main([*args, "--quiet"]) == 0
+    assert json.loads((tmp_path / "e" / "pipeline.json").read_text())["episodes"] == 3
+    assert load_config(tmp_path / "e" / "config.toml").dvl.rl_episodes == 4  # --set wins over --quick
+
+
+def test_seeds_run_before_must_match_the_settings_asked_now(tmp_path, capsys, monkeypatch):
+    from crowdplan.training import reproduce
+
+    monkeypatch.setattr(reproduce.Pipeline, "run", lambda self: self.out / "report.html")
+    monkeypatch.setattr("crowdplan.evaluation.seeds.aggregate", lambda files: {})
+    out = str(tmp_path / "s")
+    assert main(["reproduce", "--quick", "--seeds", "0", "--out", out, "--quiet"]) == 0
+    assert main(["reproduce", "--quick", "--seeds", "0,1", "--episodes", "4", "--out", out, "--quiet"]) == 2
+    assert "evaluates 10 test cases per policy, not 4" in _err_line(capsys)
+    assert not (tmp_path / "s" / "seed1").exists()  # refused before any work
+    assert main(["reproduce", "--quick", "--seeds", "0,1", "--humans", "6", "--out", out, "--quiet"]) == 2
+    assert "other settings" in _err_line(capsys)
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--seeds", "0,x"],
+        ["--seeds", "1,1"],
+        ["--seeds", "-1"],
+        ["--episodes", "0"],
+        ["--episodes", "-5"],
+        ["--seed", "-2"],
+    ],
+)
+def test_reproduce_counts_and_seeds_are_checked_by_the_parser(tmp_path, capsys, args):
+    with pytest.raises(SystemExit) as exit_:
+        main(["reproduce", "--quick", "--out", str(tmp_path / "r"), *args])
+    assert exit_.value.code == 2
+    _err_line(capsys)
+    assert not (tmp_path / "r").exists()

@@ -98,3 +98,17 @@ def test_two_runs_of_one_algorithm_get_two_colours(tmp_path):
 
     assert run_colors(["dvl", "dvl", "other"])[0] == run_colors(["dvl"])[0]
     assert len(set(run_colors(["dvl", "dvl", "other", "other"]))) == 4
+
+
+@pytest.mark.parametrize("episodes", [[1, 2, 2, 3], [1, 3, 2, 4]])
+def test_plot_and_report_refuse_a_log_with_duplicated_or_out_of_order_episodes(tmp_path, capsys, episodes):
+    from crowdplan.cli.main import main
+
+    run = write_run(tmp_path / "run", "dvl", [0.0] * 4, ["timeout"] * 4)
+    rows = [json.loads(x) for x in (run / "metrics.jsonl").read_text().splitlines()]
+    text = "".join(json.dumps({**r, "episode": e}) + "\n" for r, e in zip(rows, episodes, strict=True))
+    (run / "metrics.jsonl").write_text(text)
+    with pytest.raises(CrowdplanError, match="duplicated or out of order"):
+        plot_training_curves([run], tmp_path / "c.png", window=2, dpi=10)
+    assert main(["report", str(run), "--out", str(tmp_path / "r.html")]) == 2
+    assert "duplicated or out of order" in capsys.readouterr().err

@@ -107,3 +107,33 @@ def config_from_args(args: argparse.Namespace, base_overrides: list[str] | None 
     if getattr(args, "visible", None) is not None:
         overrides.append(f"sim.robot_visible={'true' if args.visible else 'false'}")
     return load_config(args.config, overrides)
+
+
+# Flags that choose a run's settings: a resumed run keeps its own (config.toml), so they are refused.
+SETTING_FLAGS = {
+    "config": "--config",
+    "overrides": "--set",
+    "humans": "--humans",
+    "scenario": "--scenario",
+    "unicycle": "--unicycle",
+    "visible": "--visible/--invisible",
+}
+
+
+def refuse_settings_on_resume(args: argparse.Namespace, run_dir: str, extra: tuple[str, ...] = ()) -> None:
+    """One-line error for settings flags given with --resume: the run's own settings are used."""
+    names = {**SETTING_FLAGS, **{k: "--" + k.replace("_", "-") for k in extra}}
+    given = [flag for key, flag in names.items() if _given(key, getattr(args, key, None))]
+    if given:
+        from crowdplan.training.runs import RunDirError
+
+        raise RunDirError(
+            f"--resume continues {run_dir!r} with its own settings ({run_dir}/config.toml); "
+            f"drop {', '.join(given)}"
+        )
+
+
+def _given(key: str, value) -> bool:
+    if key == "visible":  # None unless --visible or --invisible
+        return value is not None
+    return value not in (None, False, [])

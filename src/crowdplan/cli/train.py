@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from crowdplan.cli.common import add_config_args, config_from_args
+from crowdplan.cli.common import add_config_args, config_from_args, non_negative_int, refuse_settings_on_resume
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -15,7 +15,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     where.add_argument("--out", help="new run folder (default runs/<algo>-seed<seed>)")
     where.add_argument("--resume", metavar="RUN_DIR", help="continue a killed run from its last checkpoint")
     p.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
-    p.add_argument("--seed", type=int, help="training seed (config key seed)")
+    p.add_argument("--seed", type=non_negative_int, help="training seed (config key seed)")
     p.add_argument(
         "--teacher", help="A2CMP: DVL run folder or checkpoint giving the demonstrations (default: shipped DVL)"
     )
@@ -32,13 +32,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from crowdplan.config.legacy import load_stored_config
+    from crowdplan.training.runs import RunDirError
     from crowdplan.training.train import train
 
     if args.resume:
         run_dir = Path(args.resume)
+        refuse_settings_on_resume(args, str(run_dir), ("seed", "no_il", "init"))
         if not (run_dir / "config.toml").is_file():
-            from crowdplan.training.runs import RunDirError
-
             raise RunDirError(f"cannot resume {str(run_dir)!r}: it holds no config.toml")
         cfg = load_stored_config(run_dir / "config.toml")
     else:
@@ -60,4 +60,3 @@ def run(args: argparse.Namespace) -> int:
     )
     print(f"best checkpoint: {best}")
     return 0
-

@@ -8,12 +8,35 @@ from pathlib import Path
 
 import numpy as np
 
+from crowdplan.errors import CrowdplanError
+
 KEYS = ("success_rate", "collision_rate", "timeout_rate", "nav_time_s", "decision_time_ms")
 
 
 def aggregate(summary_files: list[Path]) -> dict[str, dict[str, dict[str, float]]]:
-    """{policy: {metric: {"mean", "std", "min", "max", "n"}}} over several eval/summary.json files."""
+    """{policy: {metric: {"mean", "std", "min", "max", "n"}}} over several eval/summary.json files.
+
+    Seeds evaluated on different numbers of test cases are refused: their rates are
+    not estimates of the same thing with the same precision (and a short run hides).
+    """
     per_policy: dict[str, dict[str, list[float]]] = {}
+    counts: dict[str, dict[str, object]] = {}
+    for f in summary_files:
+        try:
+            summary = json.loads(Path(f).read_text())
+        except (OSError, json.JSONDecodeError, UnicodeDecodeError):
+            raise CrowdplanError(f"cannot read evaluation summary {str(f)!r}; rerun that seed's evaluation") from None
+        if not isinstance(summary, dict):
+            raise CrowdplanError(f"{str(f)!r} is not an evaluation summary (a JSON object per policy)")
+        for policy, s in summary.items():
+            counts.setdefault(policy, {})[str(f)] = s.get("episodes") if isinstance(s, dict) else None
+    for policy, by_file in counts.items():
+        if len(set(by_file.values())) > 1:
+            shown = ", ".join(f"{f}: {n}" for f, n in by_file.items())
+            raise CrowdplanError(
+                f"the seeds evaluated {policy} on different numbers of test cases ({shown}); "
+                "evaluate every seed with the same --episodes"
+            )
     for f in summary_files:
         for policy, s in json.loads(Path(f).read_text()).items():
             for k in KEYS:

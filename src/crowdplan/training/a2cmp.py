@@ -22,6 +22,7 @@ import torch
 from crowdplan.config import Config
 from crowdplan.config.loader import to_toml
 from crowdplan.envs.actions import ActionSet
+from crowdplan.errors import CrowdplanError
 from crowdplan.policies.a2cmp import A2CMPPolicy
 from crowdplan.policies.base import ActionValuePolicy, Policy
 from crowdplan.policies.features import joint_state
@@ -36,11 +37,15 @@ from crowdplan.training.common import (
     stream_seed,
     transitions,
 )
-from crowdplan.training.imitation import collect_demonstrations, demonstration_arrays, imitate_actor_critic
+from crowdplan.training.imitation import (
+    collect_demonstrations,
+    demonstration_arrays,
+    imitate_actor_critic,
+    only_timeouts,
+)
 from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import a2cmp_losses, lambda_returns
 from crowdplan.training.memory import ReplayMemory
-from crowdplan.training.runs import prepare_run_dir
 from crowdplan.training.warm_start import copy_warm_start, warm_start_source
 from crowdplan.types import joint_state_dim
 
@@ -56,12 +61,14 @@ class A2CMPTrainer(TrainingLoop):
         resume: bool = False,
         overwrite: bool = False,
         progress: bool = True,
+        run_info: dict | None = None,
     ) -> None:
+        """``run_info``: entries for a new run's run.json (the teacher's path and hash)."""
         self.cfg, self.ac = cfg, cfg.a2cmp
         self.schedule, self.label = cfg.a2cmp, "a2cmp"
         algo = "a2cmp" if self.ac.imitation else "a2cmp_noil"
         start = warm_start_source(cfg) if self.ac.init_from and not resume else None  # before any folder
-        self.run_dir = prepare_run_dir(run_dir, cfg, algo, resume, overwrite)
+        self.run_dir = self.open_run_dir(run_dir, cfg, algo, resume, overwrite, run_info)
         self.teacher = teacher
         self.progress = progress
         setup_threads(cfg.seed)
@@ -86,6 +93,7 @@ class A2CMPTrainer(TrainingLoop):
         self.stage = "il" if self.ac.imitation else "rl"
         self.episode, self.best, self.elapsed_s, self.il_summary = 0, None, 0.0, None
         self.stream = stream_seed(cfg.seed, "a2cmp_rl" if self.ac.imitation else "a2cmp_noil_rl")
+        self.note_missing_checkpoint(resume)
         if resume and (self.run_dir / "checkpoints" / "last.safetensors").is_file():
             self._load(self.run_dir / "checkpoints" / "last.safetensors")
         elif self.ac.init_from:
@@ -130,7 +138,7 @@ class A2CMPTrainer(TrainingLoop):
         )
         bar.close()
         if not recs:
-            raise RuntimeError("the DVL teacher produced no qualified episode (all timed out); train it longer")
+            raise CrowdplanError("A2CMP imitation got no demonstration; set a2cmp.il_episodes to at least 1")
         # Labels come from the teacher's velocities, expressed in the actor's action frame.
         q = teacher.action_values if self.ac.il_regret_coef > 0 else None
         data = demonstration_arrays(recs, self._encode, cfg, label=self.policy().labels, action_values=q)
@@ -148,6 +156,7 @@ class A2CMPTrainer(TrainingLoop):
         succ = sum(r.outcome.name == "SUCCESS" for r in recs)
         self.il_summary = {
             "demonstrations": len(recs),
+            **({"timeouts_only": True} if only_timeouts(recs) else {}),
             "teacher_success_of_qualified": succ / len(recs),
             "samples": len(data["state"]),
             **(hist[-1] if hist else {}),

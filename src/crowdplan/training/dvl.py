@@ -18,6 +18,7 @@ import torch
 from crowdplan.config import Config
 from crowdplan.config.loader import to_toml
 from crowdplan.envs.actions import ActionSet
+from crowdplan.errors import CrowdplanError
 from crowdplan.policies.dvl import DVLPolicy
 from crowdplan.policies.exploration import EpsilonGreedy
 from crowdplan.policies.features import mirror_features, value_features, value_input_dim
@@ -37,7 +38,6 @@ from crowdplan.training.imitation import collect_demonstrations, imitate_value
 from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import td_targets
 from crowdplan.training.memory import ReplayMemory
-from crowdplan.training.runs import prepare_run_dir
 
 
 def epsilon_at(episode: int, start: float, end: float, decay_episodes: int) -> float:
@@ -55,7 +55,7 @@ class DVLTrainer(TrainingLoop):
     ) -> None:
         self.cfg, self.dc = cfg, cfg.dvl
         self.schedule, self.label = cfg.dvl, "dvl"
-        self.run_dir = prepare_run_dir(run_dir, cfg, "dvl", resume, overwrite)
+        self.run_dir = self.open_run_dir(run_dir, cfg, "dvl", resume, overwrite)
         self.progress = progress
         setup_threads(cfg.seed)
         self.actions = ActionSet(cfg.actions, cfg.sim)
@@ -79,6 +79,7 @@ class DVLTrainer(TrainingLoop):
         self.stage, self.episode, self.best = "il", 0, None
         self.il_summary: dict | None = None
         self.elapsed_s = 0.0
+        self.note_missing_checkpoint(resume)
         if resume and (self.run_dir / "checkpoints" / "last.safetensors").is_file():
             self._load(self.run_dir / "checkpoints" / "last.safetensors")
 
@@ -113,8 +114,8 @@ class DVLTrainer(TrainingLoop):
         )
         bar.close()
         if not recs:
-            raise RuntimeError("the ORCA demonstrator produced no qualified episode")
-        from crowdplan.training.imitation import demonstration_arrays
+            raise CrowdplanError("DVL imitation got no demonstration; set dvl.il_episodes to at least 1")
+        from crowdplan.training.imitation import demonstration_arrays, only_timeouts
 
         data = demonstration_arrays(recs, self._encode, cfg)
         losses = imitate_value(
@@ -126,6 +127,7 @@ class DVLTrainer(TrainingLoop):
         self.next_values = None
         self.il_summary = {
             "demonstrations": len(recs),
+            **({"timeouts_only": True} if only_timeouts(recs) else {}),
             "samples": len(data["state"]),
             "final_mse": losses[-1] if losses else None,
         }

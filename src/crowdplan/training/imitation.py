@@ -20,12 +20,24 @@ from crowdplan.types import R_VPREF
 def collect_demonstrations(
     cfg: Config, policy: Policy, n_episodes: int, seed: int, rng: np.random.Generator, batch_size: int = 16, bar=None
 ) -> list[EpisodeRecord]:
-    """Run a demonstrator on training cases; keep qualified episodes (goal or collision)."""
+    """Run a demonstrator on training cases; keep qualified episodes (goal or collision).
+
+    When none qualifies (a barely trained teacher that times out everywhere, as after the
+    quick budgets) the timed-out episodes are kept instead: the student still learns the
+    teacher's choices, and its critic the returns those choices earned until the time
+    limit. :func:`only_timeouts` tells the caller, which records it in the run.
+    """
     cases = [Case("train", i, seed) for i in range(n_episodes)]
     recs = run_episodes(
         cfg, policy, cases, rng, batch_size=batch_size, on_episode=(lambda _r: bar.update(1)) if bar else None
     )
-    return [r for r in recs if qualified(r)]
+    kept = [r for r in recs if qualified(r)]
+    return kept or recs
+
+
+def only_timeouts(recs: list[EpisodeRecord]) -> bool:
+    """True when :func:`collect_demonstrations` fell back to timed-out episodes."""
+    return bool(recs) and not any(qualified(r) for r in recs)
 
 
 def demonstration_arrays(

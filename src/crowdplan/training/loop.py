@@ -8,12 +8,14 @@ the same way for both.
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
 from crowdplan.training.common import better, progress_bar, validate
-from crowdplan.training.runs import MetricsWriter
+from crowdplan.training.logs import MetricsWriter
+from crowdplan.training.runs import RunFolder, prepare_run_dir
 
 
 class TrainingLoop:
@@ -27,6 +29,38 @@ class TrainingLoop:
 
     label = "training"
     schedule = None  # the algorithm's config section
+    folder: RunFolder | None = None
+    _elapsed_before = 0.0  # training seconds of earlier calls (resumes), from the checkpoint
+    _clock: float | None = None  # perf_counter() when this call's training began
+
+    @property
+    def elapsed_s(self) -> float:
+        """Training seconds over every call so far, this one included: what checkpoints record."""
+        running = time.perf_counter() - self._clock if self._clock is not None else 0.0
+        return self._elapsed_before + running
+
+    @elapsed_s.setter
+    def elapsed_s(self, value: float) -> None:
+        self._elapsed_before, self._clock = float(value), None
+
+    def open_run_dir(self, path, cfg, algo: str, resume: bool, overwrite: bool, info: dict | None = None) -> Path:
+        """Create or reopen the run folder and hold its lock until :meth:`train` returns (or this process dies)."""
+        self.folder = prepare_run_dir(path, cfg, algo, resume, overwrite, info)
+        return self.folder.path
+
+    def release(self) -> None:
+        """Give up the run folder's lock (another process may then resume it)."""
+        if self.folder is not None:
+            self.folder.release()
+
+    def note_missing_checkpoint(self, resume: bool) -> None:
+        """A resume that finds no last checkpoint starts over; say so rather than do it silently."""
+        if resume and not (self.run_dir / "checkpoints" / "last.safetensors").is_file():
+            print(
+                f"crowdplan: note: {str(self.run_dir)!r} has no checkpoints/last.safetensors (stopped before its "
+                "first checkpoint); training starts from the beginning",
+                file=sys.stderr,
+            )
 
     # -- what each algorithm supplies ---------------------------------------------------------
     def imitation(self) -> None:
@@ -48,8 +82,15 @@ class TrainingLoop:
 
     # -- the shared loop ----------------------------------------------------------------------
     def train(self) -> Path:
-        """Run (or finish) every phase; returns the path of the best checkpoint."""
-        t0 = time.perf_counter() - self.elapsed_s
+        """Run (or finish) every phase; returns the path of the best checkpoint. Releases the folder's lock."""
+        self._elapsed_before, self._clock = self.elapsed_s, time.perf_counter()
+        try:
+            return self._train()
+        finally:
+            self.elapsed_s = self.elapsed_s  # stop the clock
+            self.release()
+
+    def _train(self) -> Path:
         if self.stage == "il":
             self.imitation()
         sched = self.schedule
@@ -72,14 +113,13 @@ class TrainingLoop:
                         self._save("last")
         finally:
             bar.close()
-            self.elapsed_s = time.perf_counter() - t0
             metrics.close()
             val_log.close()
         self.stage = "done"
-        self._save("last")
         best = self.run_dir / "checkpoints" / "best.safetensors"
         if not best.is_file():
             self._save("best")
+        self._save("last")  # last: a kill before this line resumes and finishes again
         return best
 
     def _validate(self, val_log: MetricsWriter) -> None:

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from crowdplan.errors import CrowdplanError
+from crowdplan.training.logs import check_episode_order
 from crowdplan.visualization.common import new_figure, run_colors, save_figure
 
 
@@ -119,6 +120,7 @@ def load_run(run_dir: str | Path, label: str | None = None) -> RunCurves:
     rows = _read_jsonl(path)
     if not rows:
         raise CrowdplanError(f"{str(path)!r} holds no episodes yet")
+    check_episode_order(rows, path)  # two writers or a merged log: the curve would be a lie
     try:
         episode = np.array([int(r["episode"]) for r in rows])
         reward = np.array([float(r["reward"]) for r in rows])
