@@ -105,7 +105,7 @@ def test_resume_refuses_settings_flags(tmp_path, capsys, flags):
 
 
 def test_quick_composes_with_a_config_file_and_evaluates_few_cases(tmp_path, monkeypatch):
-    from crowdplan.training import reproduce
+    from crowdplan import pipeline as reproduce
 
     monkeypatch.setattr(reproduce.Pipeline, "run", lambda self: self.out / "report.html")
     mine = tmp_path / "mine.toml"
@@ -123,7 +123,7 @@ def test_quick_composes_with_a_config_file_and_evaluates_few_cases(tmp_path, mon
 
 
 def test_seeds_run_before_must_match_the_settings_asked_now(tmp_path, capsys, monkeypatch):
-    from crowdplan.training import reproduce
+    from crowdplan import pipeline as reproduce
 
     monkeypatch.setattr(reproduce.Pipeline, "run", lambda self: self.out / "report.html")
     monkeypatch.setattr("crowdplan.evaluation.seeds.aggregate", lambda files: {})
