@@ -53,7 +53,7 @@ def seed_list(text: str) -> list[int]:
 def quick_overrides() -> list[str]:
     """configs/quick.toml as ``section.key=value`` overrides, so that it applies on top of any --config."""
     data = tomllib.loads((resources.files("crowdplan") / "configs" / "quick.toml").read_text())
-    out = []
+    out: list[str] = []
     for key, value in data.items():
         if isinstance(value, dict):
             out.extend(f"{key}.{k}={json.dumps(v)}" for k, v in value.items())
