@@ -51,8 +51,12 @@ class Pipeline:
         episodes: int = 500,
         progress: bool = True,
         parallel: bool = True,
+        report_animations: int = 2,
+        report_frames: int | None = 80,
     ) -> None:
         self.cfg = cfg
+        # GIF encoding dominates the report stage: --quick asks for fewer, shorter animations.
+        self.report_animations, self.report_frames = report_animations, report_frames
         self.out = Path(out)
         self.episodes = episodes
         self.progress = progress
@@ -211,7 +215,13 @@ class Pipeline:
     def _stage_report(self) -> None:
         from crowdplan.visualization.report import write_report
 
-        write_report(self.out, self.out / "report.html", progress=self.progress)
+        write_report(
+            self.out,
+            self.out / "report.html",
+            animations=self.report_animations,
+            max_frames=self.report_frames,
+            progress=self.progress,
+        )
 
 
 def _train_logged(cfg: Config, run_dir: Path, log: Path, parent_pid: int) -> None:

@@ -56,6 +56,8 @@ def test_quick_reproduce_writes_every_artefact_and_resumes(tmp_path, capsys):
     assert (out / "a2cmp_noil.log").is_file()
     for f in ("report.html", "report.md", "figures/figure4_training_curves.png", "eval/table3.md"):
         assert (out / f).is_file(), f
+    gifs = sorted((out / "report_files").glob("*.gif"))  # --quick: one short animation per policy
+    assert len(gifs) == len(summary), [g.name for g in gifs]
     # finished stages are skipped on resume
     assert main(["reproduce", "--out", str(out), "--resume", "--quiet"]) == 0
     assert main(["reproduce", "--quick", "--out", str(out), "--quiet"]) == 2

@@ -94,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
             episodes=episodes,
             progress=not args.quiet,
             parallel=not args.serial,
+            **({"report_animations": 1, "report_frames": 30} if args.quick else {}),
         )
         print(f"report: {pipe.run()}")
     if args.seeds:
