@@ -47,11 +47,18 @@ class SimConfig:
     kinematics: str = "holonomic"  # holonomic: any velocity | unicycle: moves along its heading, bounded turn
     max_turn_rad: float = math.pi / 4  # unicycle: largest heading change per time step (CrowdNav's rotation limit)
     discomfort_dist_m: float = 0.2  # separation below this is discomfort
+    train_positions: str = "circle"  # training episodes: circle: starts on the circle | disc: goals in it (§IV.B)
 
     def __post_init__(self) -> None:
         _choice(self.scenario, "sim.scenario", ("circle_crossing", "square_crossing"))
         _choice(self.human_policy, "sim.human_policy", ("orca", "constant_velocity"))
         _choice(self.kinematics, "sim.kinematics", ("holonomic", "unicycle"))
+        _choice(self.train_positions, "sim.train_positions", ("circle", "disc"))
+        _check(
+            self.train_positions == "circle" or self.scenario == "circle_crossing",
+            "sim.train_positions",
+            '"disc" is a circle-crossing distribution; set sim.scenario = "circle_crossing"',
+        )
         _check(0 < self.max_turn_rad <= math.pi, "sim.max_turn_rad", "must lie in (0, pi]")
         _check(0 <= self.n_humans <= 500, "sim.n_humans", "must be between 0 and 500")
         _check(self.time_step_s > 0, "sim.time_step_s", "must be positive")

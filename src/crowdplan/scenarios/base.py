@@ -27,9 +27,32 @@ def case_rng(phase: str, index: int, seed: int = 0) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([PHASES[phase], seed, index]))
 
 
+def disc_point(rng: np.random.Generator, radius_m: float, min_radius_m: float) -> np.ndarray:
+    """A point uniform in area over the ring ``min_radius_m <= |p| <= radius_m`` (§IV.B "within the circle").
+
+    Uniform in area means a density of |p| proportional to |p|: rho = sqrt(U(min^2, R^2)).
+    The inner bound keeps an agent whose start is the goal's mirror from starting on its goal.
+    """
+    angle = rng.uniform(0.0, 2.0 * np.pi)
+    rho = np.sqrt(rng.uniform(min_radius_m**2, radius_m**2))
+    return np.array([rho * np.cos(angle), rho * np.sin(angle)])
+
+
+def uses_disc(cfg: SimConfig, phase: str) -> bool:
+    """Whether this episode draws §IV.B's disc goals (training episodes with ``sim.train_positions = "disc"``)."""
+    return phase == "train" and cfg.train_positions == "disc"
+
+
 def robot_start(rng: np.random.Generator, cfg: SimConfig, phase: str) -> tuple[np.ndarray, np.ndarray]:
-    """Robot start and goal: fixed (-R, 0) -> (R, 0) for val/test (§IV.C); random antipodal for training (§IV.B)."""
+    """Robot start and goal: fixed (-R, 0) -> (R, 0) for val/test (§IV.C); random antipodal for training (§IV.B).
+
+    Training draws the start on the circle, or with ``sim.train_positions = "disc"`` the goal
+    anywhere in the disc at least one robot radius from the centre and the start opposite it.
+    """
     r = cfg.circle_radius_m
+    if uses_disc(cfg, phase):
+        goal = disc_point(rng, r, cfg.robot_radius_m)
+        return -goal, goal
     if phase == "train":
         angle = rng.uniform(0.0, 2.0 * np.pi)
         start = np.array([r * np.cos(angle), r * np.sin(angle)])
@@ -53,6 +76,8 @@ def sample_episode(
     sampler = {"circle_crossing": circle_crossing.sample_humans, "square_crossing": square_crossing.sample_humans}[
         cfg.scenario
     ]
+    if uses_disc(cfg, phase):
+        sampler = circle_crossing.sample_humans_in_disc
     human_pos, human_goal = sampler(rng, cfg, robot_pos, robot_goal, human_radius)
     theta = float(np.arctan2(*(robot_goal - robot_pos)[::-1]))
     return EpisodeSpec(

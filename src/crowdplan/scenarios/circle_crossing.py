@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from crowdplan.config import SimConfig
-from crowdplan.scenarios.base import place_without_overlap
+from crowdplan.scenarios.base import disc_point, place_without_overlap
 
 
 def sample_humans(rng: np.random.Generator, cfg: SimConfig, robot_pos, robot_goal, human_radius):
@@ -18,3 +18,17 @@ def sample_humans(rng: np.random.Generator, cfg: SimConfig, robot_pos, robot_goa
         return start, -start
 
     return place_without_overlap(draw, rng, cfg, robot_pos, robot_goal, human_radius, f"a {r} m circle")
+
+
+def sample_humans_in_disc(rng: np.random.Generator, cfg: SimConfig, robot_pos, robot_goal, human_radius):
+    """§IV.B read literally: each goal anywhere in the disc (uniform in area), start = -goal.
+
+    Goals keep at least the human's radius from the centre, so no human starts on its goal.
+    """
+    r, inner = cfg.circle_radius_m, float(np.max(human_radius, initial=0.0))
+
+    def draw(g: np.random.Generator):
+        goal = disc_point(g, r, inner)
+        return -goal, goal
+
+    return place_without_overlap(draw, rng, cfg, robot_pos, robot_goal, human_radius, f"a {r} m disc")
