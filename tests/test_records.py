@@ -55,8 +55,9 @@ def test_file_is_compact(tmp_path, recs, cfg):
     path = save_records(many, tmp_path / "r.npz", cfg)
     raw = sum(r.robot.nbytes + r.humans.nbytes + r.velocities.nbytes + r.rewards.nbytes for r in many)
     assert path.stat().st_size < raw / 2  # compressed
-    with zipfile.ZipFile(path) as z:
-        assert len(z.namelist()) < 30  # ragged storage: a fixed set of arrays, not one per episode
+    one = save_records(many[:1], tmp_path / "one.npz", cfg)
+    with zipfile.ZipFile(path) as z, zipfile.ZipFile(one) as z1:
+        assert len(z.namelist()) == len(z1.namelist())  # ragged storage: a fixed set of arrays, not one per episode
 
 
 @pytest.mark.parametrize("content", [b"", b"not a zip at all", b"PK\x03\x04garbage"])

@@ -16,11 +16,11 @@ import numpy as np
 
 from crowdplan.config import Config
 from crowdplan.envs.observation import n_observed_obstacles
-from crowdplan.envs.rewards import TERMS, reward_terms, total_reward
+from crowdplan.envs.rewards import TERMS, goal_distance, reward_terms, step_discount, total_reward
 from crowdplan.policies.base import Observation, Policy
 from crowdplan.scenarios import case_rng, sample_episode
 from crowdplan.sim import CrowdWorld
-from crowdplan.types import HUMAN_DIM, Outcome
+from crowdplan.types import HUMAN_DIM, R_GX, R_GY, R_PX, R_PY, R_VPREF, Outcome
 
 
 @dataclass(frozen=True)
@@ -147,7 +147,16 @@ def run_episodes(
         vel[rows] = out.velocities
         events = world.step(vel)
         terms = reward_terms(
-            cfg.reward, events.min_separation_m, events.collision, events.reached_goal, events.timeout, dd, dt
+            cfg.reward,
+            events.min_separation_m,
+            events.collision,
+            events.reached_goal,
+            events.timeout,
+            dd,
+            dt,
+            goal_dist_m=goal_distance(robot_all[:, R_PX : R_PY + 1], robot_all[:, R_GX : R_GY + 1]),
+            next_goal_dist_m=goal_distance(world.state.robot_pos, world.state.robot_goal),
+            discount=step_discount(cfg.reward, dt, robot_all[:, R_VPREF]),
         )
         for j, slot in enumerate(rows.tolist()):
             buf = buffers[slot]

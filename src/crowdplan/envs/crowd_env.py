@@ -25,7 +25,7 @@ from crowdplan.envs.observation import (
     observation_space,
     select,
 )
-from crowdplan.envs.rewards import TERMS, reward_terms, total_reward
+from crowdplan.envs.rewards import TERMS, goal_distance, reward_terms, step_discount, total_reward
 from crowdplan.errors import CrowdplanError
 from crowdplan.scenarios import PHASES, case_rng, sample_episode
 from crowdplan.sim import CrowdState, CrowdWorld, EpisodeSpec, StepEvents
@@ -109,8 +109,12 @@ def advance(world: CrowdWorld, action_set: ActionSet, cfg: Config, indices: np.n
         (events, reward terms {name: (B,)}, rewards (B,), outcome values (B,)).
     """
     st = world.state
-    events = world.step(action_set.env_velocity(indices, st.robot_v_pref, st.robot_theta))
+    vel = action_set.env_velocity(indices, st.robot_v_pref, st.robot_theta)
     s = cfg.sim
+    before = goal_distance(st.robot_pos, st.robot_goal)
+    discount = step_discount(cfg.reward, s.time_step_s, st.robot_v_pref)
+    events = world.step(vel)
+    after = world.state
     terms = reward_terms(
         cfg.reward,
         events.min_separation_m,
@@ -119,6 +123,9 @@ def advance(world: CrowdWorld, action_set: ActionSet, cfg: Config, indices: np.n
         events.timeout,
         s.discomfort_dist_m,
         s.time_step_s,
+        goal_dist_m=before,
+        next_goal_dist_m=goal_distance(after.robot_pos, after.robot_goal),
+        discount=discount,
     )
     return events, terms, total_reward(terms), outcomes(events)
 

@@ -6,6 +6,13 @@ Order of checks: collision, then goal, then discomfort; a timeout adds
 ``(d - 0.2) * 0.5 * dt`` (the reward of the code the paper built on), and ``cadrl`` is
 CADRL's intended ``-0.1 + d/2``.
 See docs/paper-choices.md.
+
+``reward.shaping = "progress"`` adds the potential-based term of Ng, Harada and
+Russell (1999), F = gamma_step Phi(s') - Phi(s) with Phi = -coef * distance to the
+goal and Phi = 0 after a collision or the goal (absorbing states). Discounted over an
+episode F telescopes to gamma^T Phi(s_T) - Phi(s_0), so every policy's return moves by
+the same amount from a given start and the optimal policies are those of the paper's
+reward. A timeout is a truncation, not an absorbing state, so Phi keeps its value there.
 """
 
 from __future__ import annotations
@@ -14,7 +21,7 @@ import numpy as np
 
 from crowdplan.config import RewardConfig
 
-TERMS = ("collision", "success", "discomfort", "timeout")
+TERMS = ("collision", "success", "discomfort", "timeout", "shaping")
 
 
 def reward_terms(
@@ -25,8 +32,16 @@ def reward_terms(
     timeout: np.ndarray,
     discomfort_dist_m: float,
     time_step_s: float,
+    *,
+    goal_dist_m: np.ndarray | None = None,
+    next_goal_dist_m: np.ndarray | None = None,
+    discount: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
-    """Named reward terms; at most one of collision/success/discomfort is non-zero per element."""
+    """Named reward terms; at most one of collision/success/discomfort is non-zero per element.
+
+    The goal distances before and after the step and the per-step discount are needed
+    only by ``reward.shaping = "progress"``.
+    """
     d = np.asarray(min_separation_m, dtype=float)
     collision = np.asarray(collision, dtype=bool)
     success = np.asarray(reached_goal, dtype=bool) & ~collision
@@ -42,7 +57,25 @@ def reward_terms(
         "success": np.where(success, cfg.success, 0.0),
         "discomfort": np.where(close, penalty, 0.0),
         "timeout": np.where(np.asarray(timeout, dtype=bool), cfg.timeout, 0.0),
+        "shaping": shaping_term(cfg, goal_dist_m, next_goal_dist_m, collision | success, discount, d.shape),
     }
+
+
+def shaping_term(cfg: RewardConfig, goal_dist_m, next_goal_dist_m, terminated, discount, shape) -> np.ndarray:
+    """F = gamma_step Phi(s') - Phi(s), Phi(s) = -coef * goal distance, Phi = 0 once terminated; zeros when off."""
+    if cfg.shaping == "none":
+        return np.zeros(shape)
+    if goal_dist_m is None or next_goal_dist_m is None or discount is None:
+        raise ValueError("reward.shaping='progress' needs goal_dist_m, next_goal_dist_m and discount")
+    phi = -cfg.shaping_coef * np.asarray(goal_dist_m, dtype=float)
+    phi_next = np.where(terminated, 0.0, -cfg.shaping_coef * np.asarray(next_goal_dist_m, dtype=float))
+    return np.broadcast_to(np.asarray(discount, dtype=float) * phi_next - phi, shape).copy()
+
+
+def goal_distance(robot_pos: np.ndarray, robot_goal: np.ndarray) -> np.ndarray:
+    """Centre-to-goal distance (..., ) of positions and goals (..., 2): the shaping potential's argument."""
+    delta = np.asarray(robot_goal, dtype=float) - np.asarray(robot_pos, dtype=float)
+    return np.hypot(delta[..., 0], delta[..., 1])
 
 
 def total_reward(terms: dict[str, np.ndarray]) -> np.ndarray:

@@ -16,7 +16,7 @@ import numpy as np
 from crowdplan import types as T
 from crowdplan.config import RewardConfig, SimConfig
 from crowdplan.envs.actions import ActionSet
-from crowdplan.envs.rewards import reward_terms, step_discount, total_reward
+from crowdplan.envs.rewards import goal_distance, reward_terms, step_discount, total_reward
 from crowdplan.policies.base import Observation, PolicyOutput, ValueNet, check_crowd_size
 from crowdplan.policies.features import (
     HUMAN_FEATURES,
@@ -170,7 +170,20 @@ class DVLPolicy:
         nxt, nxt_h, dmin, reached = lookahead(obs.robot, obs.humans, self.unit_velocities(obs.robot), dt)
         collision = dmin < 0.0
         no = np.zeros_like(collision)
-        r = total_reward(reward_terms(self.reward_cfg, dmin, collision, reached, no, self.discomfort_dist_m, dt))
+        gamma = step_discount(self.reward_cfg, dt, obs.robot[:, T.R_VPREF])[:, None]
+        terms = reward_terms(
+            self.reward_cfg,
+            dmin,
+            collision,
+            reached,
+            no,
+            self.discomfort_dist_m,
+            dt,
+            goal_dist_m=goal_distance(obs.robot[:, T.R_PX : T.R_PY + 1], obs.robot[:, T.R_GX : T.R_GY + 1])[:, None],
+            next_goal_dist_m=goal_distance(nxt[..., T.R_PX : T.R_PY + 1], nxt[..., T.R_GX : T.R_GY + 1]),
+            discount=gamma,
+        )
+        r = total_reward(terms)
         k = nxt.shape[1]
         hum = np.broadcast_to(nxt_h[:, None], (nxt_h.shape[0], k, *nxt_h.shape[1:]))
         order = None
@@ -181,7 +194,6 @@ class DVLPolicy:
         if not self.crowd_size_free:
             feats = feats[..., : self.value_net.input_dim]
         v = self.state_values(feats.astype(np.float32)).astype(np.float64)
-        gamma = step_discount(self.reward_cfg, dt, obs.robot[:, T.R_VPREF])[:, None]
         return r + gamma * v * ~(collision | reached)
 
     def state_values(self, feats: np.ndarray) -> np.ndarray:
