@@ -5,14 +5,23 @@
     python examples/train_ppo_sb3.py --timesteps 2000000 --n-envs 16 --out runs/ppo.zip
     crowdplan evaluate --policy sb3:runs/ppo.zip                # score the saved model like any policy
 
-PPO from scratch on this sparse reward needs millions of steps; the paper's methods
-start from ORCA demonstrations instead (``crowdplan train``). The discount is the
-paper's, gamma ** (dt * v_pref) per step, so returns are comparable with crowdplan's.
+PPO from scratch on the paper's sparse reward learns to stand still; the paper's methods
+start from demonstrations instead (``crowdplan train``). Progress shaping is the documented
+option for learning from scratch; measured, it did not make PPO reach the goal in 1M steps
+(docs/learning-from-scratch.md, which has the curve):
+
+    python examples/train_ppo_sb3.py --timesteps 2000000 --n-envs 8 --set reward.shaping=progress \
+        --eval-episodes 500 --log-dir runs/ppo_progress      # monitor CSVs + curve.jsonl + summary.json
+
+The discount is the paper's, gamma ** (dt * v_pref) per step, so returns are comparable
+with crowdplan's (and the shaping's discount matches PPO's). See docs/learning-from-scratch.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -35,6 +44,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--eval-episodes", type=int, default=20, help="indexed test cases scored after training")
     p.add_argument("--out", default=None, help="save the trained model here (.zip)")
     p.add_argument("--device", default="cpu")
+    p.add_argument("--log-dir", default=None, help="write SB3 monitor CSVs, curve.jsonl and summary.json here")
+    p.add_argument("--eval-every", type=int, default=100_000, help="with --log-dir: env steps between curve points")
+    p.add_argument("--curve-episodes", type=int, default=100, help="with --log-dir: test cases per curve point")
     return p.parse_args(argv)
 
 
@@ -46,18 +58,31 @@ def main(argv=None) -> dict:
     except ImportError:
         raise SystemExit('this example needs Stable-Baselines3: pip install "stable-baselines3==2.9.2"') from None
     args = parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)  # a 64-unit MLP: extra BLAS threads only contend
+    log_dir = Path(args.log_dir) if args.log_dir else None
+    if log_dir is not None:
+        log_dir.mkdir(parents=True, exist_ok=True)
     env_kwargs = {"overrides": args.overrides, "observation": args.observation, "phase": "train"}
+    monitor = log_dir / "monitor" if log_dir is not None else None  # SB3 monitor CSVs: one row per episode
+    if monitor is not None:
+        monitor.mkdir(exist_ok=True)
     if args.vec == "crowdplan":  # the batched world: same episodes as DummyVecEnv, several times the steps/s
         from stable_baselines3.common.vec_env import VecMonitor
 
         from crowdplan.envs.sb3_vec_env import CrowdNavSB3VecEnv
 
         scenario = crowdplan.envs.ENV_IDS[args.env_id]
-        venv = VecMonitor(CrowdNavSB3VecEnv(args.n_envs, scenario=scenario, **env_kwargs))
+        filename = str(monitor / "vec") if monitor is not None else None
+        venv = VecMonitor(CrowdNavSB3VecEnv(args.n_envs, scenario=scenario, **env_kwargs), filename=filename)
         venv.seed(args.seed)
         cfg = venv.unwrapped.cfg
     else:
-        venv = make_vec_env(args.env_id, n_envs=args.n_envs, seed=args.seed, env_kwargs=env_kwargs)
+        dirname = str(monitor) if monitor is not None else None
+        venv = make_vec_env(
+            args.env_id, n_envs=args.n_envs, seed=args.seed, env_kwargs=env_kwargs, monitor_dir=dirname
+        )
         cfg = venv.envs[0].unwrapped.cfg
     gamma = float(step_discount(cfg.reward, cfg.sim.time_step_s, cfg.sim.robot_v_pref))
     n_steps = max(64, min(2048, args.timesteps // args.n_envs))  # one rollout at least, even for a tiny budget
@@ -71,14 +96,26 @@ def main(argv=None) -> dict:
         device=args.device,
         verbose=0,
     )
-    model.learn(total_timesteps=args.timesteps)
+    callback = None
+    if log_dir is not None:
+        callback = _curve_callback(args, log_dir / "curve.jsonl")
+    model.learn(total_timesteps=args.timesteps, callback=callback)
     if args.out:
         model.save(args.out)
+    rates = score(model, args, args.eval_episodes)
+    summary = ", ".join(f"{k} {v:.2f}" for k, v in rates.items())
+    print(f"PPO after {model.num_timesteps} steps on {args.eval_episodes} test cases: {summary}")
+    if log_dir is not None:
+        row = {"timesteps": model.num_timesteps, "episodes": args.eval_episodes, "overrides": args.overrides, **rates}
+        (log_dir / "summary.json").write_text(json.dumps(row, indent=1) + "\n")
+    return {"model": model, **rates}
 
-    # Score on the indexed test cases: the same crowds `crowdplan evaluate` uses.
+
+def score(model, args: argparse.Namespace, episodes: int) -> dict[str, float]:
+    """Greedy outcome rates on test cases 0..episodes-1: the same crowds `crowdplan evaluate` uses."""
     env = gym.make(args.env_id, phase="test", overrides=args.overrides, observation=args.observation)
     outcomes = []
-    for case in range(args.eval_episodes):
+    for case in range(episodes):
         obs, info = env.reset(options={"case": case})
         done = False
         while not done:
@@ -88,10 +125,29 @@ def main(argv=None) -> dict:
         outcomes.append(info["outcome"])
     env.close()
     ended = (Outcome.SUCCESS, Outcome.COLLISION, Outcome.TIMEOUT)
-    rates = {f"{o.name.lower()}_rate": float(np.mean([x == o for x in outcomes])) for o in ended}
-    summary = ", ".join(f"{k} {v:.2f}" for k, v in rates.items())
-    print(f"PPO after {model.num_timesteps} steps on {args.eval_episodes} test cases: {summary}")
-    return {"model": model, **rates}
+    return {f"{o.name.lower()}_rate": float(np.mean([x == o for x in outcomes])) for o in ended}
+
+
+def _curve_callback(args: argparse.Namespace, path: Path):
+    """Appends a test-case score to ``path`` every ``--eval-every`` env steps (the learning curve)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    path.write_text("")
+
+    class Curve(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.next_at = args.eval_every
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next_at:
+                self.next_at += args.eval_every
+                row = {"timesteps": self.num_timesteps, **score(self.model, args, args.curve_episodes)}
+                with path.open("a") as f:
+                    f.write(json.dumps(row) + "\n")
+            return True
+
+    return Curve()
 
 
 if __name__ == "__main__":
