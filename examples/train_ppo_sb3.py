@@ -145,6 +145,7 @@ def _curve_callback(args: argparse.Namespace, path: Path):
                 row = {"timesteps": self.num_timesteps, **score(self.model, args, args.curve_episodes)}
                 with path.open("a") as f:
                     f.write(json.dumps(row) + "\n")
+                self.model.save(path.with_name("latest.zip"))  # a long run cut short keeps its last point
             return True
 
     return Curve()
