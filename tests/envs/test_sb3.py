@@ -45,3 +45,21 @@ def test_example_trains_the_same_on_the_adapter_as_on_dummy_vec_env():
     ours, theirs = (m.policy.state_dict() for m in models)
     for key, value in ours.items():
         assert (value == theirs[key]).all(), key
+
+
+def test_example_writes_the_learning_curve_with_shaping(tmp_path):
+    spec = importlib.util.spec_from_file_location("train_ppo_sb3", EXAMPLE)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    argv = ["--timesteps", "256", "--n-envs", "2", "--eval-episodes", "2", "--set", "sim.n_humans=2",
+            "--set", "reward.shaping=progress", "--log-dir", str(tmp_path), "--eval-every", "128",
+            "--curve-episodes", "2"]
+    example.main(argv)
+    import json
+
+    curve = [json.loads(line) for line in (tmp_path / "curve.jsonl").read_text().splitlines()]
+    assert [row["timesteps"] for row in curve][:1] == [128] and curve[0]["success_rate"] >= 0.0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["episodes"] == 2 and "reward.shaping=progress" in summary["overrides"]
+    assert [p.name for p in (tmp_path / "monitor").iterdir()] == ["vec.monitor.csv"]  # --vec crowdplan: one file
+    assert (tmp_path / "latest.zip").is_file()
