@@ -88,7 +88,9 @@ def figure4(
             mean, ep = curves.mean(axis=0), np.arange(1, n + 1)
             conv = convergence_episode(mean, ep, tolerance, hold=min(window, n))
             ax, color = axes[algo], f"C{k % 10}"
-            ax.plot(ep, mean, color=color, linewidth=1.5, label=f"{dist} ({len(runs)} seed{'s' if len(runs) > 1 else ''})")
+            ax.plot(
+                ep, mean, color=color, linewidth=1.5, label=f"{dist} ({len(runs)} seed{'s' if len(runs) > 1 else ''})"
+            )
             if len(runs) > 1:
                 ax.fill_between(ep, curves.min(axis=0), curves.max(axis=0), color=color, alpha=0.15, linewidth=0)
             if conv is not None:
