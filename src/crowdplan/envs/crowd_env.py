@@ -170,11 +170,13 @@ class CrowdNavEnv(gym.Env):
     Paper Eq. 20 from :mod:`crowdplan.envs.rewards`: -0.25 on collision, +1 on reaching
     the goal, a discomfort penalty when the robot passes closer than d < 0.2 m to a human
     (``(d - 0.2) * 0.5 * dt`` by default, CrowdNav's; ``reward.discomfort_form``), 0 otherwise.
-    ``info["reward_terms"]`` holds each term.
+    ``reward.shaping = "progress"`` adds the potential-based progress term ``shaping`` (0 by
+    default). ``info["reward_terms"]`` holds each term.
 
     ## Starting State
     ``phase="train"``: the robot starts at a random point of the circle with its goal
-    opposite; ``"val"``/``"test"``: it goes from (-4, 0) to (4, 0). Humans are placed
+    opposite (``sim.train_positions = "disc"``: its goal anywhere in the disc, the start
+    opposite); ``"val"``/``"test"``: it goes from (-4, 0) to (4, 0). Humans are placed
     without overlap. ``reset(options={"case": i})`` runs indexed case i of the phase,
     the same crowd that ``crowdplan evaluate`` uses for case i.
 
