@@ -10,6 +10,7 @@ from crowdplan.config import RewardConfig, load_config
 from crowdplan.envs.actions import ActionSet
 from crowdplan.envs.crowd_env import CrowdNavEnv
 from crowdplan.envs.rewards import reward_terms, step_discount
+from crowdplan.envs.vector_env import CrowdNavVectorEnv
 from crowdplan.policies.base import Observation
 from crowdplan.policies.dvl import DVLPolicy
 from crowdplan.policies.features import value_input_dim
@@ -102,3 +103,15 @@ def test_shaping_options_are_checked():
             0.2,
             0.25,
         )
+
+
+def test_vector_env_gives_the_single_env_shaping():
+    cfg = load_config(overrides=SHAPED)
+    single = CrowdNavEnv(config=cfg, phase="test")
+    single.reset(options={"case": 0})
+    envs = CrowdNavVectorEnv(2, config=cfg, phase="test")
+    envs.reset(options={"cases": [0, 0]})
+    for _ in range(5):
+        _, r1, *_ = single.step(FULL_SPEED_EAST)
+        _, r2, _, _, info = envs.step(np.array([FULL_SPEED_EAST, FULL_SPEED_EAST]))
+        assert r2.tolist() == [r1, r1] and info["reward_terms"]["shaping"][0] != 0.0
