@@ -39,6 +39,7 @@ def test_the_paper_preset_is_the_paper_as_written():
         "a2cmp.update_per": "experience",
         "a2cmp.normalize_advantage": False,
         "a2cmp.il_regret_coef": 0.0,
+        "sim.train_positions": "disc",
     }
 
 
