@@ -81,3 +81,11 @@ def test_unknown_value_and_square_scene_are_rejected_with_the_fix():
         SimConfig(train_positions="ring")
     with pytest.raises(ConfigValueError, match='sim.scenario = "circle_crossing"'):
         SimConfig(train_positions="disc", scenario="square_crossing")
+
+
+def test_disc_with_a_non_default_world_is_refused_not_ignored():
+    from crowdplan.config.world import WorldConfig
+    from crowdplan.scenarios import ScenarioError
+
+    with pytest.raises(ScenarioError, match='sim.train_positions = "circle"'):
+        sample_episode(case_rng("train", 0), DISC, "train", WorldConfig(scene="random_obstacles"))

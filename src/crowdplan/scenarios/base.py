@@ -67,6 +67,11 @@ def sample_episode(
     from crowdplan.scenarios import circle_crossing, crowd, square_crossing
 
     if world is not None and not world.is_default:
+        if cfg.train_positions != "circle":
+            raise ScenarioError(
+                f"sim.train_positions={cfg.train_positions!r} is for the paper's world only; "
+                'set sim.train_positions = "circle" or leave [world] at its defaults'
+            )
         return crowd.sample_world_episode(rng, cfg, world, phase)
 
     robot_pos, robot_goal = robot_start(rng, cfg, phase)
