@@ -25,7 +25,7 @@ from crowdplan.envs.observation import (
     observation_space,
     select,
 )
-from crowdplan.envs.rewards import TERMS, reward_terms, total_reward
+from crowdplan.envs.rewards import TERMS, goal_distance, reward_terms, step_discount, total_reward
 from crowdplan.errors import CrowdplanError
 from crowdplan.scenarios import PHASES, case_rng, sample_episode
 from crowdplan.sim import CrowdState, CrowdWorld, EpisodeSpec, StepEvents
@@ -109,8 +109,12 @@ def advance(world: CrowdWorld, action_set: ActionSet, cfg: Config, indices: np.n
         (events, reward terms {name: (B,)}, rewards (B,), outcome values (B,)).
     """
     st = world.state
-    events = world.step(action_set.env_velocity(indices, st.robot_v_pref, st.robot_theta))
+    vel = action_set.env_velocity(indices, st.robot_v_pref, st.robot_theta)
     s = cfg.sim
+    before = goal_distance(st.robot_pos, st.robot_goal)
+    discount = step_discount(cfg.reward, s.time_step_s, st.robot_v_pref)
+    events = world.step(vel)
+    after = world.state
     terms = reward_terms(
         cfg.reward,
         events.min_separation_m,
@@ -119,6 +123,9 @@ def advance(world: CrowdWorld, action_set: ActionSet, cfg: Config, indices: np.n
         events.timeout,
         s.discomfort_dist_m,
         s.time_step_s,
+        goal_dist_m=before,
+        next_goal_dist_m=goal_distance(after.robot_pos, after.robot_goal),
+        discount=discount,
     )
     return events, terms, total_reward(terms), outcomes(events)
 
@@ -163,11 +170,13 @@ class CrowdNavEnv(gym.Env):
     Paper Eq. 20 from :mod:`crowdplan.envs.rewards`: -0.25 on collision, +1 on reaching
     the goal, a discomfort penalty when the robot passes closer than d < 0.2 m to a human
     (``(d - 0.2) * 0.5 * dt`` by default, CrowdNav's; ``reward.discomfort_form``), 0 otherwise.
-    ``info["reward_terms"]`` holds each term.
+    ``reward.shaping = "progress"`` adds the potential-based progress term ``shaping`` (0 by
+    default). ``info["reward_terms"]`` holds each term.
 
     ## Starting State
     ``phase="train"``: the robot starts at a random point of the circle with its goal
-    opposite; ``"val"``/``"test"``: it goes from (-4, 0) to (4, 0). Humans are placed
+    opposite (``sim.train_positions = "disc"``: its goal anywhere in the disc, the start
+    opposite); ``"val"``/``"test"``: it goes from (-4, 0) to (4, 0). Humans are placed
     without overlap. ``reset(options={"case": i})`` runs indexed case i of the phase,
     the same crowd that ``crowdplan evaluate`` uses for case i.
 
