@@ -16,3 +16,18 @@ def test_bench_sgd_runs_and_prints_one_row_per_network(capsys, monkeypatch):
         "| ensemble of 3 MLPs (default)",
         "| SARL attention value",
     ]
+
+
+TRAINING = BENCH.parent / "bench_training.py"
+
+
+def test_bench_training_quick_prints_one_row_per_algorithm_with_crowdnav_beside(capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", [str(TRAINING), "--quick"])
+    runpy.run_path(str(TRAINING), run_name="__main__")
+    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    assert [r[0] for r in rows[1:]] == ["| dvl", "| sarl", "| a2cmp"]
+    for r in rows[1:]:
+        il, act, learn, total = (float(x) for x in r[1:5])
+        assert min(il, act, learn) > 0.0 and abs(total - act - learn) < 2e-3
+        assert float(r[6]) > 0.0
+    assert rows[1][5] == "CADRL 0.78-0.90 s" and rows[2][7].startswith("SARL 43-69 ms")
