@@ -46,3 +46,47 @@ def test_each_member_steps_exactly_as_it_would_alone(per_member):
 def test_a_member_count_below_one_is_refused():
     with pytest.raises(ValueError, match="at least one member"):
         EnsembleMLP(7, (6,), 0, np.random.default_rng(0))
+
+
+def _sgd_run(threads: int) -> tuple[EnsembleMLP, list[float], np.ndarray]:
+    ens = EnsembleMLP(11, (40, 30), 3, np.random.default_rng(5))
+    ens.threads = threads
+    rng = np.random.default_rng(6)
+    losses = []
+    for _ in range(5):
+        x = rng.normal(size=(3, 64, 11)).astype(np.float32)
+        losses.append(ens.sgd_mse_step(x, rng.normal(size=(3, 64)), 0.01, 0.9))
+    probe = rng.normal(size=(81, 11)).astype(np.float32)
+    return ens, losses, ens.member_values(probe)
+
+
+@pytest.mark.parametrize("threads", [2, 3, 8])
+def test_members_in_threads_give_bit_identical_steps_losses_and_values(threads):
+    one, losses_one, values_one = _sgd_run(1)
+    many, losses_many, values_many = _sgd_run(threads)
+    assert losses_many == losses_one
+    assert np.array_equal(values_many, values_one)
+    for p, q in zip(many.parameters(), one.parameters(), strict=True):
+        assert np.array_equal(p, q)
+    for p, q in zip(many._momentum, one._momentum, strict=True):
+        assert np.array_equal(p, q)
+
+
+def test_dvl_member_threads_reaches_the_trainer_networks(tmp_path):
+    from crowdplan.config import load_config
+    from crowdplan.training.dvl import DVLTrainer
+
+    over = ["dvl.il_episodes=2", "dvl.il_epochs=1", "dvl.rl_episodes=1", "dvl.validation_cases=0"]
+    tr = DVLTrainer(load_config(overrides=[*over, "dvl.member_threads=2"]), tmp_path / "run", progress=False)
+    assert tr.model.threads == 2 and tr.target.threads == 2
+    assert DVLTrainer(load_config(overrides=over), tmp_path / "run1", progress=False).model.threads == 1
+
+
+def test_members_run_in_pool_threads_only_when_asked():
+    import threading
+
+    ens = EnsembleMLP(4, (3,), 3, np.random.default_rng(0))
+    names = lambda: set(ens._each_member(lambda m: threading.current_thread().name))  # noqa: E731
+    assert names() == {threading.current_thread().name}
+    ens.threads = 2
+    assert all(n.startswith("crowdplan-ensemble") for n in names())

@@ -7,13 +7,28 @@ independent initialisations and minibatches shrinks the error that is not shared
 by about sqrt(K) at K times the arithmetic, done as one stacked numpy pass.
 
 Weights are stacked: layer i is (K, fan_in, fan_out), its bias (K, fan_out).
+
+``threads`` > 1 runs the members side by side in a thread pool (numpy's matrix
+products release the GIL), to use a second core. Each member does exactly the
+same operations in the same order either way, so values, gradients and trained
+weights are bit-identical to ``threads = 1``.
 """
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
 from crowdplan.policies.mlp import MLP, init_dense
+
+_POOLS: dict[int, ThreadPoolExecutor] = {}  # one pool per thread count, shared by every ensemble
+
+
+def _pool(threads: int) -> ThreadPoolExecutor:
+    if threads not in _POOLS:
+        _POOLS[threads] = ThreadPoolExecutor(threads, thread_name_prefix="crowdplan-ensemble")
+    return _POOLS[threads]
 
 
 class EnsembleMLP(MLP):
@@ -33,6 +48,13 @@ class EnsembleMLP(MLP):
         self.weights = [np.stack([w[i] for w, _ in inits]) for i in range(n_layers)]
         self.biases = [np.stack([b[i] for _, b in inits]) for i in range(n_layers)]
         self._momentum = None
+        self.threads = 1  # members computed side by side in this many threads (same numbers)
+
+    def _each_member(self, fn) -> list:
+        """[fn(0), ..., fn(K - 1)], in member order; in a thread pool when ``threads`` > 1."""
+        if self.threads <= 1 or self.members == 1:
+            return [fn(m) for m in range(self.members)]
+        return list(_pool(min(self.threads, self.members)).map(fn, range(self.members)))
 
     # Members run one after another as plain 2-D matrix products: numpy's stacked (K, M, d)
     # matmul with a transposed operand was about 1.3-1.7x slower here at these sizes.
@@ -51,10 +73,10 @@ class EnsembleMLP(MLP):
         """Each member's value: (K, ...) for inputs (..., d), or (K, B) for per-member inputs (K, B, d)."""
         x = np.asarray(x, dtype=np.float32)
         if x.ndim == 3 and x.shape[0] == self.members:
-            return np.stack([self._member_forward(m, x[m]) for m in range(self.members)])
+            return np.stack(self._each_member(lambda m: self._member_forward(m, x[m])))
         shape = x.shape[:-1]
         rows = x.reshape(-1, self.input_dim)
-        out = np.stack([self._member_forward(m, rows) for m in range(self.members)])
+        out = np.stack(self._each_member(lambda m: self._member_forward(m, rows)))
         return out.reshape(self.members, *shape)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
@@ -68,11 +90,10 @@ class EnsembleMLP(MLP):
             x = np.broadcast_to(x, (k, *x.shape))
         target = np.broadcast_to(np.asarray(target, dtype=np.float32), x.shape[:2])
         grads = [np.empty_like(p) for p in self.parameters()]  # stacked, in parameters() order
-        sq = 0.0
-        for m in range(k):
+
+        def member(m: int) -> float:
             acts: list[np.ndarray] = []
             err = self._member_forward(m, x[m], acts) - target[m]
-            sq += float(err @ err)
             grad = (2.0 / err.shape[0]) * err[:, None]
             for i in range(len(self.weights) - 1, -1, -1):
                 if i < len(self.weights) - 1:
@@ -81,5 +102,10 @@ class EnsembleMLP(MLP):
                 grads[2 * i + 1][m] = grad.sum(axis=0)
                 if i:
                     grad = grad @ self.weights[i][m].T
+            return float(err @ err)
+
+        sq = 0.0
+        for part in self._each_member(member):  # summed in member order, as one thread does
+            sq += part
         # The sum of the members' losses, so each member steps exactly as it would alone.
-        return sq / err.shape[0] / k, grads
+        return sq / x.shape[1] / k, grads
