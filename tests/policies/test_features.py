@@ -61,3 +61,15 @@ def test_the_single_robot_encoding_is_the_batched_one():
             if n > 1:
                 humans[1, :2] = humans[0, :2]  # a distance tie keeps the input order, as argsort(stable) does
             np.testing.assert_allclose(joint_state_row(robot, humans), joint_state(robot, humans), atol=1e-12)
+
+
+def test_mirror_signs_are_built_once_per_width_and_cannot_be_altered():
+    import pytest
+
+    from crowdplan.policies.features import mirror_signs
+
+    signs = mirror_signs(6 + 7 * 5)
+    assert mirror_signs(6 + 7 * 5) is signs
+    with pytest.raises(ValueError):
+        signs[0] = -1.0
+    assert signs[0] == 1.0

@@ -7,6 +7,7 @@ meaning for a fixed-size network.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -115,12 +116,15 @@ def joint_state_row(robot: np.ndarray, humans: np.ndarray) -> list[float]:
     return out
 
 
+@functools.lru_cache(maxsize=64)
 def mirror_signs(dim: int) -> np.ndarray:
-    """Signs (dim,) that reflect value features across the robot-goal line (y -> -y).
+    """Signs (dim,) that reflect value features across the robot-goal line (y -> -y); read-only.
 
     The scene has that symmetry: reflecting every agent's position and velocity gives an
     equally good state, so V(s) = V(M s). The robot's heading and lateral velocity and each
     human's lateral position and velocity change sign; distances, radii and x parts do not.
+    Cached: DVL mirrors every lookahead and minibatch, and building the signs cost more
+    than applying them.
     """
     if dim < len(SELF_FEATURES) or (dim - len(SELF_FEATURES)) % len(HUMAN_FEATURES):
         raise ValueError(f"{dim} is not a value-feature width (6 + 7 per human)")
@@ -128,6 +132,7 @@ def mirror_signs(dim: int) -> np.ndarray:
     signs[[SELF_FEATURES.index("theta"), SELF_FEATURES.index("vy")]] = -1.0
     human = signs[len(SELF_FEATURES) :].reshape(-1, len(HUMAN_FEATURES))
     human[:, [HUMAN_FEATURES.index("py"), HUMAN_FEATURES.index("vy")]] = -1.0
+    signs.flags.writeable = False
     return signs
 
 
