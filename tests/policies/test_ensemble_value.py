@@ -90,3 +90,15 @@ def test_members_run_in_pool_threads_only_when_asked():
     assert names() == {threading.current_thread().name}
     ens.threads = 2
     assert all(n.startswith("crowdplan-ensemble") for n in names())
+
+
+def test_a_forked_child_gets_its_own_member_threads():
+    import multiprocessing as mp
+
+    ens = EnsembleMLP(4, (3,), 3, np.random.default_rng(0))
+    ens.threads = 2
+    want = ens.member_values(np.ones((2, 4), np.float32))  # the parent's pool now exists
+    ctx = mp.get_context("fork")
+    with ctx.Pool(1) as pool:
+        got = pool.apply_async(ens.member_values, (np.ones((2, 4), np.float32),)).get(timeout=60)
+    assert np.array_equal(got, want)

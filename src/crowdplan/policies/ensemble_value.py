@@ -16,19 +16,22 @@ weights are bit-identical to ``threads = 1``.
 
 from __future__ import annotations
 
+import os
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
 from crowdplan.policies.mlp import MLP, init_dense
 
-_POOLS: dict[int, ThreadPoolExecutor] = {}  # one pool per thread count, shared by every ensemble
+_POOLS: dict[tuple[int, int], ThreadPoolExecutor] = {}  # (process, thread count) -> pool, shared by every ensemble
 
 
 def _pool(threads: int) -> ThreadPoolExecutor:
-    if threads not in _POOLS:
-        _POOLS[threads] = ThreadPoolExecutor(threads, thread_name_prefix="crowdplan-ensemble")
-    return _POOLS[threads]
+    """The pool of this process: a forked child inherits its parent's pools without their threads."""
+    key = (os.getpid(), threads)
+    if key not in _POOLS:
+        _POOLS[key] = ThreadPoolExecutor(threads, thread_name_prefix="crowdplan-ensemble")
+    return _POOLS[key]
 
 
 class EnsembleMLP(MLP):
