@@ -164,8 +164,10 @@ def main(argv: list[str] | None = None) -> int:
     env_steps = 4_000 if args.quick else 20_000
     batches = (1, 16, 64, 256)
 
-    print(f"crowdplan env benchmark  (Python {platform.python_version()}, numpy {np.__version__}, "
-          f"{os.cpu_count()} cpus, {repeats} runs of ~{env_steps} env-steps)")
+    print(
+        f"crowdplan env benchmark  (Python {platform.python_version()}, numpy {np.__version__}, "
+        f"{os.cpu_count()} cpus, {repeats} runs of ~{env_steps} env-steps)"
+    )
     print("robot visible, ORCA humans, fixed robot velocities, time inside CrowdWorld.step only;")
     print(f"best {WINDOW}-env-step window (the machine is shared), median window beside it\n")
     results: dict[tuple[int, int], tuple[float, float, float]] = {}
@@ -179,16 +181,22 @@ def main(argv: list[str] | None = None) -> int:
     print(head)
     print("-" * len(head))
     for (n, b), (best_s, median_s, reset_s) in results.items():
-        print(f"{n:>6}  {b:>4}  {best_s * 1e6:>11.1f}  {1.0 / best_s:>11,.0f}  {median_s * 1e6:>9.1f}  "
-              f"{reset_s * 1e6:>11.1f}")
+        print(
+            f"{n:>6}  {b:>4}  {best_s * 1e6:>11.1f}  {1.0 / best_s:>11,.0f}  {median_s * 1e6:>9.1f}  "
+            f"{reset_s * 1e6:>11.1f}"
+        )
 
     lat5 = orca_latency(5, 500 if args.quick else 3000, repeats)
     lat20 = orca_latency(20, 200 if args.quick else 1000, repeats)
-    print(f"\nORCA robot decision latency (OrcaPolicy.act, one observation): "
-          f"{lat5 * 1e6:.1f} us with 5 humans, {lat20 * 1e6:.1f} us with 20 humans")
+    print(
+        f"\nORCA robot decision latency (OrcaPolicy.act, one observation): "
+        f"{lat5 * 1e6:.1f} us with 5 humans, {lat20 * 1e6:.1f} us with 20 humans"
+    )
     rvo5, rvo20 = rvo_do_step_us(5, env_steps // 2), rvo_do_step_us(20, env_steps // 4)
-    print(f"RVO2 do_step alone (C++, per env-step): {rvo5:.1f} us with 5 humans, {rvo20:.1f} us with 20 "
-          f"({rvo20 / rvo5:.1f} x)")
+    print(
+        f"RVO2 do_step alone (C++, per env-step): {rvo5:.1f} us with 5 humans, {rvo20:.1f} us with 20 "
+        f"({rvo20 / rvo5:.1f} x)"
+    )
 
     single = results[5, 1][0] * 1e6
     best_b = max(batches, key=lambda b: 1.0 / results[5, b][0])
@@ -197,19 +205,33 @@ def main(argv: list[str] | None = None) -> int:
     ratio_single_median = results[20, 1][1] / results[5, 1][1]
     ratio_batched = results[20, best_b][0] / results[5, best_b][0]
     rows = [
-        ("single-env step, 5 humans", f"{single:.1f} us", f"<= {TARGET_SINGLE_STEP_US:.0f} us",
-         single <= TARGET_SINGLE_STEP_US),
-        (f"batched, 5 humans, B={best_b}", f"{batched:,.0f} steps/s", f">= {TARGET_BATCHED_STEPS_PER_S:,.0f} steps/s",
-         batched >= TARGET_BATCHED_STEPS_PER_S),
-        ("20- / 5-human step, single env", f"{ratio_single:.2f} x", f"<= {TARGET_RATIO_20_TO_5:.0f} x",
-         ratio_single <= TARGET_RATIO_20_TO_5),
+        (
+            "single-env step, 5 humans",
+            f"{single:.1f} us",
+            f"<= {TARGET_SINGLE_STEP_US:.0f} us",
+            single <= TARGET_SINGLE_STEP_US,
+        ),
+        (
+            f"batched, 5 humans, B={best_b}",
+            f"{batched:,.0f} steps/s",
+            f">= {TARGET_BATCHED_STEPS_PER_S:,.0f} steps/s",
+            batched >= TARGET_BATCHED_STEPS_PER_S,
+        ),
+        (
+            "20- / 5-human step, single env",
+            f"{ratio_single:.2f} x",
+            f"<= {TARGET_RATIO_20_TO_5:.0f} x",
+            ratio_single <= TARGET_RATIO_20_TO_5,
+        ),
     ]
     print("\ntargets (2-core machine, one core)")
     for name, value, target, ok in rows:
         print(f"  {name:<32} {value:>16}   target {target:<20} {verdict(ok)}")
-    print(f"  (median windows give {ratio_single_median:.2f} x for the single-env ratio; batched, B={best_b}, it is "
-          f"{ratio_batched:.2f} x,\n   tending to RVO2's own {rvo20 / rvo5:.1f} x as the per-step Python overhead is "
-          "shared out)")
+    print(
+        f"  (median windows give {ratio_single_median:.2f} x for the single-env ratio; batched, B={best_b}, it is "
+        f"{ratio_batched:.2f} x,\n   tending to RVO2's own {rvo20 / rvo5:.1f} x as the per-step Python overhead is "
+        "shared out)"
+    )
     return 0
 
 

@@ -111,5 +111,6 @@ def main() -> None:
         f"{a2_ep * 1e4 / 60:.0f} min"
     )
 
+
 if __name__ == "__main__":
     main()

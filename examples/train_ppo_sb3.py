@@ -36,8 +36,12 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--env-id", default="crowdplan/CircleCrossing-v0", choices=sorted(crowdplan.envs.ENV_IDS))
     p.add_argument("--timesteps", type=int, default=2048, help="training budget in env steps (default: tiny)")
     p.add_argument("--n-envs", type=int, default=1, help="parallel envs")
-    p.add_argument("--vec", default="crowdplan", choices=("crowdplan", "dummy"),
-                   help="crowdplan: one batched world (CrowdNavSB3VecEnv); dummy: SB3's DummyVecEnv of single envs")
+    p.add_argument(
+        "--vec",
+        default="crowdplan",
+        choices=("crowdplan", "dummy"),
+        help="crowdplan: one batched world (CrowdNavSB3VecEnv); dummy: SB3's DummyVecEnv of single envs",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
     p.add_argument("--observation", default="flat", choices=("flat", "structured"))
@@ -80,9 +84,7 @@ def main(argv=None) -> dict:
         cfg = venv.unwrapped.cfg
     else:
         dirname = str(monitor) if monitor is not None else None
-        venv = make_vec_env(
-            args.env_id, n_envs=args.n_envs, seed=args.seed, env_kwargs=env_kwargs, monitor_dir=dirname
-        )
+        venv = make_vec_env(args.env_id, n_envs=args.n_envs, seed=args.seed, env_kwargs=env_kwargs, monitor_dir=dirname)
         cfg = venv.envs[0].unwrapped.cfg
     gamma = float(step_discount(cfg.reward, cfg.sim.time_step_s, cfg.sim.robot_v_pref))
     n_steps = max(64, min(2048, args.timesteps // args.n_envs))  # one rollout at least, even for a tiny budget

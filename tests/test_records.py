@@ -21,8 +21,13 @@ def recs(cfg):
     out = run_episodes(cfg, OrcaPolicy(cfg.orca), cases_for("test", 3), np.random.default_rng(0))
     rng = np.random.default_rng(2)
     # Extras of different kinds and one record without them: all must survive the trip.
-    out[0] = dataclasses.replace(out[0], extras={"attention": rng.random((out[0].steps, 3)).astype(np.float32),
-                                                 "action_values": rng.normal(size=(out[0].steps, 81))})
+    out[0] = dataclasses.replace(
+        out[0],
+        extras={
+            "attention": rng.random((out[0].steps, 3)).astype(np.float32),
+            "action_values": rng.normal(size=(out[0].steps, 81)),
+        },
+    )
     out[2] = dataclasses.replace(out[2], case=Case("val", 17, 5), extras={"flag": np.ones(out[2].steps, dtype=bool)})
     return out
 

@@ -272,8 +272,7 @@ def check_resumable(out: Path, cfg: Config, episodes: int) -> None:
     state = _read_state(out)
     if load_stored_config(out / "config.toml") != cfg:
         raise CrowdplanError(
-            f"{str(out)!r} was started with other settings (its config.toml); pass the same settings, "
-            "or another --out"
+            f"{str(out)!r} was started with other settings (its config.toml); pass the same settings, or another --out"
         )
     if int(state.get("episodes", -1)) != episodes:
         raise CrowdplanError(

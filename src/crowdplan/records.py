@@ -85,8 +85,10 @@ def save_records(records: Sequence[EpisodeRecord], path: str | Path, cfg: Config
         arrays["obstacle_segments_data"], arrays["obstacle_segments_shape"] = _pack(
             [r.obstacle_segments for r in records], "obstacle_segments"
         )
-    names = {"terms": sorted({k for r in records for k in r.reward_terms}),
-             "extras": sorted({k for r in records for k in r.extras})}
+    names = {
+        "terms": sorted({k for r in records for k in r.reward_terms}),
+        "extras": sorted({k for r in records for k in r.extras}),
+    }
     for group, attr in (("terms", "reward_terms"), ("extras", "extras")):
         for j, key in enumerate(names[group]):
             owners = [i for i, r in enumerate(records) if key in getattr(r, attr)]
@@ -94,8 +96,14 @@ def save_records(records: Sequence[EpisodeRecord], path: str | Path, cfg: Config
             arrays[f"{group}{j}_data"], arrays[f"{group}{j}_shape"] = flat, shapes
             arrays[f"{group}{j}_owner"] = np.asarray(owners, dtype=np.int64)
     episodes = [
-        {"phase": r.case.phase, "index": r.case.index, "seed": r.case.seed, "outcome": r.outcome.name,
-         "time_s": r.time_s, "time_step_s": r.time_step_s}
+        {
+            "phase": r.case.phase,
+            "index": r.case.index,
+            "seed": r.case.seed,
+            "outcome": r.outcome.name,
+            "time_s": r.time_s,
+            "time_step_s": r.time_step_s,
+        }
         for r in records
     ]
     meta = {"format": FORMAT, "version": VERSION, "episodes": episodes, **names}
@@ -120,8 +128,9 @@ def load_records(path: str | Path) -> tuple[list[EpisodeRecord], Config]:
     """
     path = Path(path)
     if not path.is_file():
-        raise RecordsError(f"records file {str(path)!r} does not exist "
-                           "(write one with crowdplan evaluate --records FILE)")
+        raise RecordsError(
+            f"records file {str(path)!r} does not exist (write one with crowdplan evaluate --records FILE)"
+        )
     bad = f"{str(path)!r} is not a crowdplan records file"
     try:
         with np.load(path, allow_pickle=False) as npz:
@@ -135,8 +144,10 @@ def load_records(path: str | Path) -> tuple[list[EpisodeRecord], Config]:
         if meta.get("format") != FORMAT:
             raise RecordsError(f"{bad} (format {meta.get('format')!r})")
         if meta.get("version") != VERSION:
-            raise RecordsError(f"{str(path)!r} is records format version {meta.get('version')}; "
-                               f"this crowdplan reads version {VERSION} (upgrade crowdplan)")
+            raise RecordsError(
+                f"{str(path)!r} is records format version {meta.get('version')}; "
+                f"this crowdplan reads version {VERSION} (upgrade crowdplan)"
+            )
         cfg = config_from_dict(migrate(tomllib.loads(str(arrays["config_toml"])), f"records {str(path)!r}"))
         records = _rebuild(arrays, meta)
     except RecordsError:

@@ -13,8 +13,18 @@ def test_evaluate_orca_prints_json(capsys):
     out = capsys.readouterr().out
     summary = json.loads(out)
     assert summary["policy"] == "orca" and summary["episodes"] == 3 and summary["phase"] == "test"
-    for key in ("success_rate", "success_ci95", "collision_rate", "timeout_rate", "nav_time_s", "discomfort_frequency",
-                "mean_min_separation_m", "mean_return", "path_length_m", "decision_time_ms"):
+    for key in (
+        "success_rate",
+        "success_ci95",
+        "collision_rate",
+        "timeout_rate",
+        "nav_time_s",
+        "discomfort_frequency",
+        "mean_min_separation_m",
+        "mean_return",
+        "path_length_m",
+        "decision_time_ms",
+    ):
         assert key in summary
     assert summary["success_rate"] + summary["collision_rate"] + summary["timeout_rate"] == pytest.approx(1.0)
     assert summary["decision_time_ms"] > 0

@@ -97,10 +97,19 @@ def test_sections_validate_when_built_directly():
 
 
 def test_toml_round_trip(tmp_path):
-    cfg = load_config(None, [
-        "sim.n_humans=12", "sim.robot_visible=false", "sim.scenario=square_crossing", "sim.time_step_s=0.1",
-        "reward.discomfort_form=crowdnav", "dvl.hidden_sizes=[64, 32]", "a2cmp.imitation=false", "seed=7",
-    ])
+    cfg = load_config(
+        None,
+        [
+            "sim.n_humans=12",
+            "sim.robot_visible=false",
+            "sim.scenario=square_crossing",
+            "sim.time_step_s=0.1",
+            "reward.discomfort_form=crowdnav",
+            "dvl.hidden_sizes=[64, 32]",
+            "a2cmp.imitation=false",
+            "seed=7",
+        ],
+    )
     path = tmp_path / "config.toml"
     save_config(cfg, path)
     assert path.read_text() == to_toml(cfg)
@@ -114,10 +123,17 @@ def test_toml_round_trip(tmp_path):
 
 
 def test_set_parsing():
-    data = apply_overrides({}, [
-        "sim.n_humans=10", "sim.robot_visible=false", "sim.scenario=square_crossing", " reward.collision = -0.5 ",
-        "dvl.hidden_sizes=[8, 4]", "seed=3",
-    ])
+    data = apply_overrides(
+        {},
+        [
+            "sim.n_humans=10",
+            "sim.robot_visible=false",
+            "sim.scenario=square_crossing",
+            " reward.collision = -0.5 ",
+            "dvl.hidden_sizes=[8, 4]",
+            "seed=3",
+        ],
+    )
     assert data == {
         "sim": {"n_humans": 10, "robot_visible": False, "scenario": "square_crossing"},
         "reward": {"collision": -0.5},
@@ -129,10 +145,13 @@ def test_set_parsing():
     assert load_config(None, ["sim.n_humans=1", "sim.n_humans=2"]).sim.n_humans == 2  # the last one wins
 
 
-@pytest.mark.parametrize(("override", "fragment"), [
-    ("sim.n_humans", "is not of the form section.key=value"),
-    ("=3", "names no key"),
-])
+@pytest.mark.parametrize(
+    ("override", "fragment"),
+    [
+        ("sim.n_humans", "is not of the form section.key=value"),
+        ("=3", "names no key"),
+    ],
+)
 def test_malformed_overrides(override, fragment):
     assert fragment in one_line_error([override])
 

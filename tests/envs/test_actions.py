@@ -30,8 +30,9 @@ def test_linear_speeds_are_i_over_5_v_pref_on_16_headings():
             vel = actions.to_velocity(1 + h * 5 + s, v_pref)
             assert np.hypot(*vel) == pytest.approx((s + 1) / 5 * v_pref, abs=1e-12)
             heading = h * 2 * math.pi / 16
-            np.testing.assert_allclose(vel, [(s + 1) / 5 * v_pref * math.cos(heading),
-                                             (s + 1) / 5 * v_pref * math.sin(heading)], atol=1e-12)
+            np.testing.assert_allclose(
+                vel, [(s + 1) / 5 * v_pref * math.cos(heading), (s + 1) / 5 * v_pref * math.sin(heading)], atol=1e-12
+            )
     np.testing.assert_allclose(actions.speed_fractions, [0.2, 0.4, 0.6, 0.8, 1.0])
     np.testing.assert_allclose(actions.headings, np.arange(16) * math.pi / 8)
     np.testing.assert_allclose(actions.to_velocity(5, 1.0), [1.0, 0.0], atol=1e-15)  # full speed east

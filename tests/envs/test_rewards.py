@@ -11,8 +11,9 @@ CADRL = RewardConfig(discomfort_form="cadrl")
 
 
 def rewards(cfg, d, collision=False, reached=False, timeout=False):
-    terms = reward_terms(cfg, np.array([d]), np.array([collision]), np.array([reached]), np.array([timeout]),
-                         DISCOMFORT, DT)
+    terms = reward_terms(
+        cfg, np.array([d]), np.array([collision]), np.array([reached]), np.array([timeout]), DISCOMFORT, DT
+    )
     assert set(terms) == set(TERMS)
     return {k: float(v[0]) for k, v in terms.items()}, float(total_reward(terms)[0])
 
@@ -48,8 +49,15 @@ def test_crowdnav_discomfort_is_d_minus_0_2_times_half_dt(d, expected):
 @pytest.mark.parametrize("form", ["cadrl", "crowdnav"])
 def test_discomfort_penalty_shrinks_as_the_gap_grows(form):
     d = np.linspace(0.0, 0.199, 20)
-    terms = reward_terms(RewardConfig(discomfort_form=form), d, np.zeros(20, bool), np.zeros(20, bool),
-                         np.zeros(20, bool), DISCOMFORT, DT)
+    terms = reward_terms(
+        RewardConfig(discomfort_form=form),
+        d,
+        np.zeros(20, bool),
+        np.zeros(20, bool),
+        np.zeros(20, bool),
+        DISCOMFORT,
+        DT,
+    )
     r = total_reward(terms)
     assert np.all(r < 0) and np.all(np.diff(r) > 0)  # the paper's printed "-0.1 - d/2" would fall instead
 
@@ -88,12 +96,20 @@ def test_each_term_is_configurable():
 
 
 def test_vectorised_over_a_batch():
-    terms = reward_terms(CADRL, np.array([-0.1, 0.5, 0.1, 1.0]), np.array([True, False, False, False]),
-                         np.array([False, True, False, False]), np.array([False, False, False, True]), DISCOMFORT, DT)
+    terms = reward_terms(
+        CADRL,
+        np.array([-0.1, 0.5, 0.1, 1.0]),
+        np.array([True, False, False, False]),
+        np.array([False, True, False, False]),
+        np.array([False, False, False, True]),
+        DISCOMFORT,
+        DT,
+    )
     np.testing.assert_allclose(total_reward(terms), [-0.25, 1.0, -0.05, 0.0])
 
 
 def test_step_discount_is_gamma_to_the_dt_v_pref():
     assert step_discount(RewardConfig(discount=0.9), 0.25, 1.0) == pytest.approx(0.9**0.25)
-    np.testing.assert_allclose(step_discount(RewardConfig(discount=0.9), 0.25, np.array([1.0, 2.0])),
-                               [0.9**0.25, 0.9**0.5])
+    np.testing.assert_allclose(
+        step_discount(RewardConfig(discount=0.9), 0.25, np.array([1.0, 2.0])), [0.9**0.25, 0.9**0.5]
+    )

@@ -51,9 +51,24 @@ def test_example_writes_the_learning_curve_with_shaping(tmp_path):
     spec = importlib.util.spec_from_file_location("train_ppo_sb3", EXAMPLE)
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)
-    argv = ["--timesteps", "256", "--n-envs", "2", "--eval-episodes", "2", "--set", "sim.n_humans=2",
-            "--set", "reward.shaping=progress", "--log-dir", str(tmp_path), "--eval-every", "128",
-            "--curve-episodes", "2"]
+    argv = [
+        "--timesteps",
+        "256",
+        "--n-envs",
+        "2",
+        "--eval-episodes",
+        "2",
+        "--set",
+        "sim.n_humans=2",
+        "--set",
+        "reward.shaping=progress",
+        "--log-dir",
+        str(tmp_path),
+        "--eval-every",
+        "128",
+        "--curve-episodes",
+        "2",
+    ]
     example.main(argv)
     import json
 

@@ -48,8 +48,12 @@ def record(index, outcome, steps, rewards, min_sep, speed=1.0):
         velocities=np.tile([speed, 0.0], (steps, 1)),
         action_index=np.full(steps, -1),
         rewards=np.asarray(rewards, dtype=float),
-        reward_terms={"collision": np.zeros(steps), "success": np.zeros(steps), "discomfort": np.zeros(steps),
-                      "timeout": np.zeros(steps)},
+        reward_terms={
+            "collision": np.zeros(steps),
+            "success": np.zeros(steps),
+            "discomfort": np.zeros(steps),
+            "timeout": np.zeros(steps),
+        },
         min_separation_m=np.asarray(min_sep, dtype=float),
         outcome=outcome,
         time_s=steps * 0.25,
@@ -73,9 +77,17 @@ def test_per_episode_quantities(records):
     assert discounted_return(records[2], RewardConfig()) == pytest.approx(-0.05 - 0.25 * g)
     assert path_length(records[0]) == pytest.approx(1.0) and path_length(records[3]) == 0.0
     row = episode_row(records[2], RewardConfig(), 0.2)
-    assert row == {"phase": "test", "case": 2, "outcome": "collision", "time_s": 0.5, "steps": 2,
-                   "return": pytest.approx(-0.05 - 0.25 * g), "min_separation_m": -0.01, "discomfort_steps": 2,
-                   "path_length_m": pytest.approx(0.5)}
+    assert row == {
+        "phase": "test",
+        "case": 2,
+        "outcome": "collision",
+        "time_s": 0.5,
+        "steps": 2,
+        "return": pytest.approx(-0.05 - 0.25 * g),
+        "min_separation_m": -0.01,
+        "discomfort_steps": 2,
+        "path_length_m": pytest.approx(0.5),
+    }
 
 
 def test_summarize_synthetic_records(records):

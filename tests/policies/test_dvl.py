@@ -163,8 +163,13 @@ def test_slot_order_is_validated():
 
     cfg = load_config()
     with pytest.raises(ValueError, match="slot_order"):
-        DVLPolicy(MLP(value_input_dim(5), (4,), np.random.default_rng(0)), ActionSet(cfg.actions), cfg.reward,
-                  cfg.sim, slot_order="random")
+        DVLPolicy(
+            MLP(value_input_dim(5), (4,), np.random.default_rng(0)),
+            ActionSet(cfg.actions),
+            cfg.reward,
+            cfg.sim,
+            slot_order="random",
+        )
 
 
 def _mirror_obs(obs):
@@ -184,7 +189,14 @@ def test_mirror_averaged_values_are_symmetric_under_reflection_of_the_scene():
     net = MLP(value_input_dim(2), (16, 16), rng)  # random weights: not symmetric by themselves
     robot = np.zeros((1, T.ROBOT_DIM))
     robot[0, [T.R_PX, T.R_PY, T.R_VX, T.R_VY, T.R_RADIUS, T.R_GX, T.R_VPREF, T.R_THETA]] = [
-        -4.0, 0.0, 0.6, 0.3, 0.3, 4.0, 1.0, 0.46,
+        -4.0,
+        0.0,
+        0.6,
+        0.3,
+        0.3,
+        4.0,
+        1.0,
+        0.46,
     ]
     humans = np.array([[[-1.0, 0.8, 0.2, -0.7, 0.3], [1.5, -1.7, -0.5, 0.4, 0.3]]])
     obs = Observation(robot, humans, 0.25)

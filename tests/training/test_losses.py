@@ -59,8 +59,9 @@ def test_ratio_loss_matches_eq25_gradient_on_fresh_data_and_is_bounded():
     lg = torch.tensor([[-30.0, 0.0]])
     stale = dict(values=torch.tensor([0.0]), actions=torch.tensor([0]), targets=torch.tensor([-1.0]))
     log_loss = a2cmp_losses(lg, stale["values"], stale["actions"], stale["targets"], 0.0, 0.0)["policy"]
-    ratio_loss = a2cmp_losses(lg, stale["values"], stale["actions"], stale["targets"], 0.0, 0.0,
-                              behaviour_probs=torch.tensor([0.5]))["policy"]
+    ratio_loss = a2cmp_losses(
+        lg, stale["values"], stale["actions"], stale["targets"], 0.0, 0.0, behaviour_probs=torch.tensor([0.5])
+    )["policy"]
     assert log_loss.item() < -29.0
     assert 0.0 <= ratio_loss.item() < 1e-12
 

@@ -144,9 +144,7 @@ def test_dvl_mirror_augments_minibatch_rows_only_when_it_trains(tmp_path, mirror
 
 
 @pytest.mark.parametrize("members,mirror", [(1, "decide"), (3, "train")])
-def test_dvl_cached_target_values_are_the_target_networks_values_of_every_stored_next_state(
-    tmp_path, members, mirror
-):
+def test_dvl_cached_target_values_are_the_target_networks_values_of_every_stored_next_state(tmp_path, members, mirror):
     over = ["dvl.target_update_episodes=5", "dvl.memory_capacity=300", f"dvl.ensemble={members}"]
     cfg = load_config(overrides=[*DVL_TINY, *over, f"dvl.mirror={mirror}"])
     trainer = DVLTrainer(cfg, tmp_path / "c", progress=False)

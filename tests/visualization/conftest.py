@@ -31,8 +31,11 @@ def with_extras(records):
     values = rng.normal(size=(rec.steps, 81))
     probs = np.exp(values) / np.exp(values).sum(axis=1, keepdims=True)
     attention = rng.dirichlet(np.ones(rec.humans.shape[1]), size=rec.steps)
-    return dataclasses.replace(rec, action_index=values.argmax(axis=1),
-                               extras={"action_values": values, "action_probs": probs, "attention": attention})
+    return dataclasses.replace(
+        rec,
+        action_index=values.argmax(axis=1),
+        extras={"action_values": values, "action_probs": probs, "attention": attention},
+    )
 
 
 @pytest.fixture

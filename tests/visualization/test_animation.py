@@ -65,7 +65,15 @@ def test_overlay_cells_are_centred_on_the_action_sets_own_headings(with_extras, 
     from crowdplan.envs.actions import ActionSet
 
     actions = ActionSet(ActionConfig(), SimConfig(kinematics=kinematics))
-    frames = animation._Frames(with_extras, size_in=2.0, dpi=30, overlay="action_values", actions=actions,
-                               trail_steps=None, arrow_s=1.0, title=None)
+    frames = animation._Frames(
+        with_extras,
+        size_in=2.0,
+        dpi=30,
+        overlay="action_values",
+        actions=actions,
+        trail_steps=None,
+        arrow_s=1.0,
+        title=None,
+    )
     theta = frames.mesh.get_coordinates()[0, :, 0]
     np.testing.assert_allclose((theta[:-1] + theta[1:]) / 2, actions.headings, atol=1e-9)

@@ -23,8 +23,10 @@ def test_render_a_case_and_a_grid(tmp_path):
 def test_render_from_records_animation_and_scenario(tmp_path, records, tiny_cfg, capsys):
     path = save_records(records, tmp_path / "recs.npz", tiny_cfg)
     gif = tmp_path / "ep.gif"
-    assert main(["render", "--records", str(path), "--case", "2", "--animate", str(gif), "--dpi", "20",
-                 "--stride", "6"]) == 0
+    assert (
+        main(["render", "--records", str(path), "--case", "2", "--animate", str(gif), "--dpi", "20", "--stride", "6"])
+        == 0
+    )
     assert iio.imread(gif, index=None).shape[0] > 1
     scen = tmp_path / "scen.png"
     assert main(["render", "--records", str(path), "--scenario-figure", "--out", str(scen), "--dpi", "20"]) == 0
@@ -40,6 +42,5 @@ def test_plot_and_report(tmp_path, capsys):
     assert main(["plot", str(run), "--out", str(out), "--window", "5", "--dpi", "20"]) == 0
     assert out.is_file() and "mine: 60 episodes" in capsys.readouterr().out
     rep = tmp_path / "report.html"
-    assert main(["report", str(run), "--out", str(rep), "--animations", "0", "--dpi", "20",
-                 "--window", "5"]) == 0
+    assert main(["report", str(run), "--out", str(rep), "--animations", "0", "--dpi", "20", "--window", "5"]) == 0
     assert rep.is_file() and (tmp_path / "report.md").is_file()

@@ -24,8 +24,10 @@ def make_training_run(folder, cfg, algo="a2cmp", episodes=60):
         for e in range(1, episodes + 1):
             outcome = "success" if rng.random() < e / episodes else "collision"
             reward = 1.0 if outcome == "success" else -0.25
-            fh.write(json.dumps({"episode": e, "reward": reward, "return": 0.9 * reward, "outcome": outcome,
-                                 "time_s": 9.0}) + "\n")
+            fh.write(
+                json.dumps({"episode": e, "reward": reward, "return": 0.9 * reward, "outcome": outcome, "time_s": 9.0})
+                + "\n"
+            )
     return folder
 
 
@@ -70,8 +72,11 @@ def test_report_without_records_says_so_and_simulates_nothing(tmp_path, tiny_cfg
     def no_live_episodes(*args, **kwargs):
         raise AssertionError("a report must draw from records only")
 
-    for module, name in ((crowdplan.rollout, "run_episodes"), (crowdplan.evaluation.runner, "run_episodes"),
-                         (crowdplan.evaluation.runner, "evaluate")):
+    for module, name in (
+        (crowdplan.rollout, "run_episodes"),
+        (crowdplan.evaluation.runner, "run_episodes"),
+        (crowdplan.evaluation.runner, "evaluate"),
+    ):
         monkeypatch.setattr(module, name, no_live_episodes)
     run = make_training_run(tmp_path / "run", tiny_cfg)
     html_path, md_path = write_report(run, tmp_path / "report.html", **FAST)
@@ -94,9 +99,11 @@ def test_figure_modules_import_matplotlib_only_when_drawing():
     import subprocess
     import sys
 
-    code = ("import sys, crowdplan.records, crowdplan.visualization.report, crowdplan.visualization.animation, "
-            "crowdplan.visualization.trajectories, crowdplan.visualization.curves, crowdplan.visualization.scenario; "
-            "sys.exit('matplotlib' in sys.modules)")
+    code = (
+        "import sys, crowdplan.records, crowdplan.visualization.report, crowdplan.visualization.animation, "
+        "crowdplan.visualization.trajectories, crowdplan.visualization.curves, crowdplan.visualization.scenario; "
+        "sys.exit('matplotlib' in sys.modules)"
+    )
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
 
 
@@ -120,8 +127,9 @@ def test_report_says_how_many_test_cases_ran_and_animates_with_the_runs_actions(
     root = make_repro(tmp_path / "repro", cfg)
     seen = []
     real = animation.save_animation
-    monkeypatch.setattr(animation, "save_animation", lambda rec, path, **kw: seen.append(kw["actions"]) or real(
-        rec, path, **kw))
+    monkeypatch.setattr(
+        animation, "save_animation", lambda rec, path, **kw: seen.append(kw["actions"]) or real(rec, path, **kw)
+    )
     html_path, md_path = write_report(root, tmp_path / "report.html", **FAST)
     assert "Each policy ran the same 3 test cases." in html_path.read_text()
     assert "Each policy ran the same 3 test cases." in md_path.read_text()

@@ -35,8 +35,9 @@ def int_in(lo: int, hi: int = MAX_COUNT, what: str | None = None) -> Callable[[s
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected {what}, got {text[:40]!r}") from None
         if value < lo:
-            raise argparse.ArgumentTypeError(f"expected {what}, got {value}" if lo in (0, 1) else
-                                             f"expected {what} of at least {lo}, got {value}")
+            raise argparse.ArgumentTypeError(
+                f"expected {what}, got {value}" if lo in (0, 1) else f"expected {what} of at least {lo}, got {value}"
+            )
         if value > hi:
             raise argparse.ArgumentTypeError(f"expected {what} of at most {hi}, got {value}")
         return value
@@ -128,8 +129,7 @@ def refuse_settings_on_resume(args: argparse.Namespace, run_dir: str, extra: tup
         from crowdplan.training.runs import RunDirError
 
         raise RunDirError(
-            f"--resume continues {run_dir!r} with its own settings ({run_dir}/config.toml); "
-            f"drop {', '.join(given)}"
+            f"--resume continues {run_dir!r} with its own settings ({run_dir}/config.toml); drop {', '.join(given)}"
         )
 
 

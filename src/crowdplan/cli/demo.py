@@ -13,9 +13,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="evaluate the shipped models on 100 test cases; write a figure and an animation")
     p.add_argument("--episodes", type=positive_int, default=100, help="test cases per policy (default 100)")
     p.add_argument("--out", default="outputs/demo", help="folder for the table, figure and animation")
-    p.add_argument(
-        "--case", type=non_negative_int, help="test case to draw and animate (default: first A2CMP success)"
-    )
+    p.add_argument("--case", type=non_negative_int, help="test case to draw and animate (default: first A2CMP success)")
     add_config_args(p)
     p.set_defaults(func=run)
 

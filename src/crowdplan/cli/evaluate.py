@@ -24,11 +24,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--nearest-n", action="store_true", help="fixed-input DVL/A2CMP models read the nearest humans of larger crowds"
     )
-    p.add_argument("--batch", type=int_in(1, 4096), default=1,
-                   help="episodes stepped at once (1 gives true per-step latency)")
+    p.add_argument(
+        "--batch", type=int_in(1, 4096), default=1, help="episodes stepped at once (1 gives true per-step latency)"
+    )
     p.add_argument("--start", type=int_in(0), default=0, help="first test case (cases START..START+EPISODES-1)")
     p.add_argument(
-        "--workers", type=int_in(1, 1024), default=1,
+        "--workers",
+        type=int_in(1, 1024),
+        default=1,
         help="split the cases into this many shards on Ray workers (crowdplan[ray])",
     )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -58,7 +61,14 @@ def run(args: argparse.Namespace) -> int:
     cfg = config_from_args(args)
     spec = PolicySpec(args.policy, args.model, "sample" if args.sample else "greedy", args.nearest_n)
     result = evaluate_cases(
-        cfg, spec, args.episodes, args.phase, args.start, args.workers, args.batch, not args.json,
+        cfg,
+        spec,
+        args.episodes,
+        args.phase,
+        args.start,
+        args.workers,
+        args.batch,
+        not args.json,
         keep_records=bool(args.csv or args.records),
     )
     # The summary is printed before any file is written: should a disk fill meanwhile, the results are still shown.

@@ -16,7 +16,17 @@ import sys  # noqa: E402
 
 # Subcommand modules under crowdplan.cli; each has add_parser(sub) that sets ``func``.
 COMMANDS = (
-    "evaluate", "benchmark", "train", "reproduce", "demo", "render", "plot", "report", "ship", "sweep", "aggregate",
+    "evaluate",
+    "benchmark",
+    "train",
+    "reproduce",
+    "demo",
+    "render",
+    "plot",
+    "report",
+    "ship",
+    "sweep",
+    "aggregate",
     "results",
 )
 

@@ -37,10 +37,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="figure to write (.png, .pdf, .svg)")
     p.add_argument("--scenario-figure", action="store_true", help="--out shows starts and goals, not trajectories")
     p.add_argument("--animate", metavar="FILE", help="animation to write (.gif or .mp4); one per case with several")
-    p.add_argument("--overlay", default="auto", choices=("auto", "none", "action_values", "action_probs"),
-                   help="action heat map: auto, none, action_values or action_probs")
-    p.add_argument("--label-every", type=non_negative_int, default=4,
-                   help="time labels every this many steps (0: none)")
+    p.add_argument(
+        "--overlay",
+        default="auto",
+        choices=("auto", "none", "action_values", "action_probs"),
+        help="action heat map: auto, none, action_values or action_probs",
+    )
+    p.add_argument(
+        "--label-every", type=non_negative_int, default=4, help="time labels every this many steps (0: none)"
+    )
     p.add_argument("--dpi", type=dpi_int, default=100, help="resolution of figures and frames")
     p.add_argument("--fps", type=positive_float, help="animation frames per second (default: real time)")
     p.add_argument("--stride", type=positive_int, default=1, help="animate every this many steps")
@@ -79,8 +84,10 @@ def _episodes(args: argparse.Namespace):
         by_index = {r.case.index: r for r in records}
         missing = [i for i in wanted if i not in by_index]
         if missing:
-            raise CrowdplanError(f"{args.records} has no case {missing[0]}; it holds cases "
-                                 f"{min(by_index)}..{max(by_index)} ({len(records)} episodes)")
+            raise CrowdplanError(
+                f"{args.records} has no case {missing[0]}; it holds cases "
+                f"{min(by_index)}..{max(by_index)} ({len(records)} episodes)"
+            )
         return [by_index[i] for i in wanted], cfg
     if wanted is None:
         raise CrowdplanError("--cases all needs --records FILE; otherwise list the cases, e.g. --cases 0,1,2,3")
@@ -144,8 +151,15 @@ def run(args: argparse.Namespace) -> int:
         for rec in records:
             many = len(records) > 1
             path = target.with_name(f"{target.stem}_case{rec.case.index}{target.suffix}") if many else target
-            written = save_animation(rec, path, fps=args.fps, dpi=args.dpi, stride=args.stride, overlay=args.overlay,
-                                     actions=ActionSet(cfg.actions, cfg.sim),
-                                     title=f"{who}: {rec.case.phase} case {rec.case.index}")
+            written = save_animation(
+                rec,
+                path,
+                fps=args.fps,
+                dpi=args.dpi,
+                stride=args.stride,
+                overlay=args.overlay,
+                actions=ActionSet(cfg.actions, cfg.sim),
+                title=f"{who}: {rec.case.phase} case {rec.case.index}",
+            )
             print(f"wrote {written}")
     return 0

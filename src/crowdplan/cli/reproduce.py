@@ -31,8 +31,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--episodes", type=positive_int, help="test cases per policy (default eval.episodes: 500; --quick: 10)"
     )
     p.add_argument(
-        "--quick", action="store_true", help="tiny budgets (configs/quick.toml, on top of --config) that only check "
-        "the pipeline runs"
+        "--quick",
+        action="store_true",
+        help="tiny budgets (configs/quick.toml, on top of --config) that only check the pipeline runs",
     )
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.add_argument(

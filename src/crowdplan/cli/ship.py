@@ -17,8 +17,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("repro_dir", nargs="?", help="folder written by `crowdplan reproduce` (ships its dvl and a2cmp)")
     p.add_argument("--run", help="one training run folder to ship instead")
     p.add_argument("--name", help="with --run: the shipped model's name, e.g. a2cmp_attention")
-    p.add_argument("--episodes", type=positive_int, default=500,
-                   help="with --run: test cases for the provenance (default 500)")
+    p.add_argument(
+        "--episodes", type=positive_int, default=500, help="with --run: test cases for the provenance (default 500)"
+    )
     p.add_argument("--dest", help="destination folder (default: the package's weights/)")
     p.set_defaults(func=run)
 

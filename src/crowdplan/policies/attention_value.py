@@ -105,9 +105,7 @@ class AttentionValue(NumpyRegressor):
         err = v - target.astype(np.float32)
         b, n = err.shape[0], c["n"]
         grads = {}
-        grads["value"], d_in = dense_backward(
-            self.layers["value"][0], c["value"], (2.0 / b) * err[:, None], False
-        )
+        grads["value"], d_in = dense_backward(self.layers["value"][0], c["value"], (2.0 / b) * err[:, None], False)
         if n == 0:
             for k in ("embed", "score", "feature"):
                 grads[k] = [np.zeros_like(p) for pair in zip(*self.layers[k], strict=True) for p in pair]

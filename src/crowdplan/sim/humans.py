@@ -41,13 +41,21 @@ class OrcaHumans:
     def reset(self, slot: int, state: CrowdState) -> None:
         sim = new_simulator(self._orca_cfg, self._sim_cfg.time_step_s)
         add_agents(
-            sim, self._orca_cfg, state.human_pos[slot], state.human_vel[slot], state.human_radius[slot],
+            sim,
+            self._orca_cfg,
+            state.human_pos[slot],
+            state.human_vel[slot],
+            state.human_radius[slot],
             state.human_v_pref[slot],
         )
         if self._visible:
             add_agents(
-                sim, self._orca_cfg, state.robot_pos[slot : slot + 1], state.robot_vel[slot : slot + 1],
-                state.robot_radius[slot : slot + 1], state.robot_v_pref[slot : slot + 1],
+                sim,
+                self._orca_cfg,
+                state.robot_pos[slot : slot + 1],
+                state.robot_vel[slot : slot + 1],
+                state.robot_radius[slot : slot + 1],
+                state.robot_v_pref[slot : slot + 1],
             )
             # The robot agent only shows the humans where the robot is and how it moves: its own ORCA
             # velocity is never read (the world moves the robot), so it needs no neighbours and no
@@ -56,7 +64,10 @@ class OrcaHumans:
             sim.set_agent_max_neighbors(self._robot_index, 0)
         self._sims[slot] = sim
         self._calls[slot] = (
-            sim.set_agent_position, sim.set_agent_velocity, sim.set_agent_pref_velocity, sim.do_step,
+            sim.set_agent_position,
+            sim.set_agent_velocity,
+            sim.set_agent_pref_velocity,
+            sim.do_step,
             sim.get_agent_velocity,
         )
 

@@ -277,4 +277,3 @@ class A2CMPTrainer(TrainingLoop):
         self.rng = ckpt.rng_from_json(meta["rng"])
         self.episode, self.stage, self.best = meta["episode"], meta["stage"], meta["best_validation"]
         self.elapsed_s, self.il_summary = meta.get("elapsed_s", 0.0), meta.get("il_summary")
-

@@ -122,8 +122,10 @@ def _check_meta(meta: Any, path: Path) -> None:
             raise bad("architecture", f"a table of {', '.join(_ARCH_KEYS)}")
         for key, value in arch.items():
             if not _sizes_ok(value) or (key == "attention_hidden") != isinstance(value, int):
-                raise bad(f"architecture.{key}", "a positive layer width" if key == "attention_hidden"
-                          else "a list of positive layer widths")
+                raise bad(
+                    f"architecture.{key}",
+                    "a positive layer width" if key == "attention_hidden" else "a list of positive layer widths",
+                )
 
 
 def _check_finite(tensors: dict[str, torch.Tensor], path: Path) -> None:

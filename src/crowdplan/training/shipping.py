@@ -9,8 +9,16 @@ from pathlib import Path
 from crowdplan.training.checkpoint import WEIGHTS_DIR, load_checkpoint, save_checkpoint
 
 MODEL_KEYS = (
-    "kind", "input_dim", "hidden_sizes", "encoder", "value_net", "architecture", "config_toml", "episode",
-    "best_validation", "seed",
+    "kind",
+    "input_dim",
+    "hidden_sizes",
+    "encoder",
+    "value_net",
+    "architecture",
+    "config_toml",
+    "episode",
+    "best_validation",
+    "seed",
     "il_summary",
 )
 

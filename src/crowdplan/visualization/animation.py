@@ -56,8 +56,9 @@ def pick_overlay(record: EpisodeRecord, overlay: str | None, actions: ActionSet)
         if value is not None and value.ndim == 2 and value.shape[1] == actions.n and len(value) == record.steps:
             return key
         if value is not None and overlay != "auto":
-            raise CrowdplanError(f"extras[{key!r}] has shape {value.shape}; "
-                                 f"the overlay needs ({record.steps}, {actions.n})")
+            raise CrowdplanError(
+                f"extras[{key!r}] has shape {value.shape}; the overlay needs ({record.steps}, {actions.n})"
+            )
     if overlay != "auto":
         raise CrowdplanError(f"the record has no extras[{overlay!r}]; it has {sorted(record.extras) or 'no extras'}")
     return None
@@ -85,8 +86,18 @@ def _ring_edges(values: np.ndarray) -> np.ndarray:
 class _Frames:
     """One figure whose artists are updated per step (much faster than redrawing from scratch)."""
 
-    def __init__(self, record: EpisodeRecord, *, size_in: float, dpi: int, overlay: str | None, actions: ActionSet,
-                 trail_steps: int | None, arrow_s: float, title: str | None) -> None:
+    def __init__(
+        self,
+        record: EpisodeRecord,
+        *,
+        size_in: float,
+        dpi: int,
+        overlay: str | None,
+        actions: ActionSet,
+        trail_steps: int | None,
+        arrow_s: float,
+        title: str | None,
+    ) -> None:
         from matplotlib.collections import EllipseCollection
 
         self.rec, self.overlay, self.actions = record, overlay, actions
@@ -102,24 +113,75 @@ class _Frames:
         edges = [ROBOT_EDGE] + [human_color(i) for i in range(n)]
         for i in range(n):
             self.ax.plot(*record.human_goals[i], marker="+", markersize=8, color=human_color(i), alpha=0.8)
-        self.ax.plot(*record.robot[0, [R_GX, R_GY]], marker="*", markersize=14, color=GOAL_COLOR,
-                     markeredgecolor="black", markeredgewidth=0.5, linestyle="none", zorder=5)
+        self.ax.plot(
+            *record.robot[0, [R_GX, R_GY]],
+            marker="*",
+            markersize=14,
+            color=GOAL_COLOR,
+            markeredgecolor="black",
+            markeredgewidth=0.5,
+            linestyle="none",
+            zorder=5,
+        )
         self.trails = [self.ax.plot([], [], color=e, linewidth=1.0, alpha=0.6)[0] for e in edges]
         radii = np.concatenate([record.robot[:1, R_RADIUS], record.humans[0, :, H_RADIUS]])
-        self.circles = EllipseCollection(2 * radii, 2 * radii, np.zeros_like(radii), units="xy",
-                                         offsets=np.zeros((n + 1, 2)), offset_transform=self.ax.transData,
-                                         edgecolors=edges, linewidths=1.0, zorder=3)
+        self.circles = EllipseCollection(
+            2 * radii,
+            2 * radii,
+            np.zeros_like(radii),
+            units="xy",
+            offsets=np.zeros((n + 1, 2)),
+            offset_transform=self.ax.transData,
+            edgecolors=edges,
+            linewidths=1.0,
+            zorder=3,
+        )
         self.ax.add_collection(self.circles)
-        self.arrows = self.ax.quiver(np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1),
-                                     angles="xy", scale_units="xy", scale=1.0, width=0.004, color="black", zorder=4)
+        self.arrows = self.ax.quiver(
+            np.zeros(n + 1),
+            np.zeros(n + 1),
+            np.zeros(n + 1),
+            np.zeros(n + 1),
+            angles="xy",
+            scale_units="xy",
+            scale=1.0,
+            width=0.004,
+            color="black",
+            zorder=4,
+        )
         self.labels = [self.ax.text(0, 0, "", fontsize=7, ha="center", va="bottom", zorder=5) for _ in range(n)]
-        self.clock = self.ax.text(0.02, 0.97, "", transform=self.ax.transAxes, va="top", fontsize=9,
-                                  bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"})
-        self.result = self.ax.text(0.98, 0.97, "", transform=self.ax.transAxes, ha="right", va="top", fontsize=11,
-                                   fontweight="bold", zorder=6,
-                                   bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "none"})
-        self.hit = self.ax.plot([], [], marker="X", markersize=12, color="red", markeredgecolor="black",
-                                markeredgewidth=0.6, linestyle="none", zorder=7)[0]
+        self.clock = self.ax.text(
+            0.02,
+            0.97,
+            "",
+            transform=self.ax.transAxes,
+            va="top",
+            fontsize=9,
+            bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"},
+        )
+        self.result = self.ax.text(
+            0.98,
+            0.97,
+            "",
+            transform=self.ax.transAxes,
+            ha="right",
+            va="top",
+            fontsize=11,
+            fontweight="bold",
+            zorder=6,
+            bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "none"},
+        )
+        self.hit = self.ax.plot(
+            [],
+            [],
+            marker="X",
+            markersize=12,
+            color="red",
+            markeredgecolor="black",
+            markeredgewidth=0.6,
+            linestyle="none",
+            zorder=7,
+        )[0]
         if overlay:
             self._init_overlay(right)
 
@@ -131,17 +193,32 @@ class _Frames:
         shape = (len(a.speed_fractions), len(a.headings))
         self.mesh = self.pax.pcolormesh(theta, r, np.zeros(shape), cmap="viridis", shading="flat")
         # The stop disc is one value drawn as 32 sectors: a single 2*pi cell degenerates and is not filled.
-        self.stop = self.pax.pcolormesh(np.linspace(0, 2 * np.pi, 33), [0, r[0]], np.zeros((1, 32)), cmap="viridis",
-                                        shading="flat")
-        self.chosen = self.pax.plot([], [], marker="o", markersize=9, markerfacecolor="none",
-                                    markeredgecolor="red", markeredgewidth=2, linestyle="none")[0]
+        self.stop = self.pax.pcolormesh(
+            np.linspace(0, 2 * np.pi, 33), [0, r[0]], np.zeros((1, 32)), cmap="viridis", shading="flat"
+        )
+        self.chosen = self.pax.plot(
+            [],
+            [],
+            marker="o",
+            markersize=9,
+            markerfacecolor="none",
+            markeredgecolor="red",
+            markeredgewidth=2,
+            linestyle="none",
+        )[0]
         self.pax.set_ylim(0, r[-1])
         self.pax.set_yticks(a.speed_fractions)
         self.pax.set_yticklabels([])
         self.pax.tick_params(labelsize=6)
         self.ptitle = self.fig.text(left + 0.19, 0.9, "", ha="center", fontsize=8)
-        self.fig.text(left + 0.19, 0.06, "ring: speed / v_pref; angle: heading\ncentre: stop; red: action taken",
-                      ha="center", fontsize=6.5, color="dimgray")
+        self.fig.text(
+            left + 0.19,
+            0.06,
+            "ring: speed / v_pref; angle: heading\ncentre: stop; red: action taken",
+            ha="center",
+            fontsize=6.5,
+            color="dimgray",
+        )
 
     def render(self, k: int) -> np.ndarray:
         rec = self.rec
@@ -163,8 +240,9 @@ class _Frames:
         self.arrows.set_offsets(pos)
         self.arrows.set_UVC(vel[:, 0] * self.arrow_s, vel[:, 1] * self.arrow_s)
         lo = 0 if self.trail_steps is None else max(0, k - self.trail_steps)
-        paths = [rec.robot[lo : k + 1][:, [R_PX, R_PY]]] + [rec.humans[lo : k + 1, i][:, [H_PX, H_PY]]
-                                                            for i in range(rec.humans.shape[1])]
+        paths = [rec.robot[lo : k + 1][:, [R_PX, R_PY]]] + [
+            rec.humans[lo : k + 1, i][:, [H_PX, H_PY]] for i in range(rec.humans.shape[1])
+        ]
         for line, xy in zip(self.trails, paths, strict=True):
             line.set_data(xy[:, 0], xy[:, 1])
         self.clock.set_text(f"t = {k * rec.time_step_s:5.2f} s")
@@ -208,15 +286,33 @@ def frame_steps(record: EpisodeRecord, stride: int = 1, max_frames: int | None =
     return steps if steps[-1] == last else [*steps, last]
 
 
-def render_frames(record: EpisodeRecord, *, size_in: float = 5.0, dpi: int = 80, stride: int = 1,
-                  max_frames: int | None = None, overlay: str | None = "auto", actions: ActionSet | None = None,
-                  trail_steps: int | None = None, arrow_s: float = 1.0, title: str | None = None,
-                  progress: bool = False) -> Iterator[np.ndarray]:
+def render_frames(
+    record: EpisodeRecord,
+    *,
+    size_in: float = 5.0,
+    dpi: int = 80,
+    stride: int = 1,
+    max_frames: int | None = None,
+    overlay: str | None = "auto",
+    actions: ActionSet | None = None,
+    trail_steps: int | None = None,
+    arrow_s: float = 1.0,
+    title: str | None = None,
+    progress: bool = False,
+) -> Iterator[np.ndarray]:
     """Yield the frames (H, W, 3) uint8 of an episode; ``size_in*dpi`` pixels high, wider with an overlay."""
     actions = actions or ActionSet()
     key = pick_overlay(record, overlay, actions)
-    frames = _Frames(record, size_in=size_in, dpi=dpi, overlay=key, actions=actions, trail_steps=trail_steps,
-                     arrow_s=arrow_s, title=title)
+    frames = _Frames(
+        record,
+        size_in=size_in,
+        dpi=dpi,
+        overlay=key,
+        actions=actions,
+        trail_steps=trail_steps,
+        arrow_s=arrow_s,
+        title=title,
+    )
     steps = frame_steps(record, stride, max_frames)
     if progress:
         from tqdm import tqdm
@@ -242,8 +338,15 @@ def _pad16(frame: np.ndarray) -> np.ndarray:
     return np.pad(frame, ((0, -h % 16), (0, -w % 16), (0, 0)), constant_values=255)
 
 
-def save_animation(record: EpisodeRecord, path: str | Path, *, fps: float | None = None, hold_s: float = 1.0,
-                   progress: bool = True, **frame_kw) -> Path:
+def save_animation(
+    record: EpisodeRecord,
+    path: str | Path,
+    *,
+    fps: float | None = None,
+    hold_s: float = 1.0,
+    progress: bool = True,
+    **frame_kw,
+) -> Path:
     """Write the episode as ``.gif`` or ``.mp4`` and return the path actually written.
 
     Args:
@@ -269,14 +372,25 @@ def save_animation(record: EpisodeRecord, path: str | Path, *, fps: float | None
         if exe is not None:
             import imageio.v2 as imageio
 
-            with imageio.get_writer(path, format="FFMPEG", mode="I", fps=fps, codec="libx264", pixelformat="yuv420p",
-                                    macro_block_size=1, ffmpeg_log_level="error") as writer:
+            with imageio.get_writer(
+                path,
+                format="FFMPEG",
+                mode="I",
+                fps=fps,
+                codec="libx264",
+                pixelformat="yuv420p",
+                macro_block_size=1,
+                ffmpeg_log_level="error",
+            ) as writer:
                 for f in frames:
                     writer.append_data(_pad16(f))
             return path
         gif = path.with_suffix(".gif")
-        print(f"crowdplan: no ffmpeg found for {path.name} (pip install imageio-ffmpeg, or set IMAGEIO_FFMPEG_EXE); "
-              f"wrote a GIF instead: {gif}", file=sys.stderr)
+        print(
+            f"crowdplan: no ffmpeg found for {path.name} (pip install imageio-ffmpeg, or set IMAGEIO_FFMPEG_EXE); "
+            f"wrote a GIF instead: {gif}",
+            file=sys.stderr,
+        )
         path = gif
     import imageio.v3 as iio
 

@@ -17,8 +17,22 @@ GOAL_COLOR = "red"
 OUTCOME_COLORS = {Outcome.SUCCESS: "tab:green", Outcome.COLLISION: "tab:red", Outcome.TIMEOUT: "tab:orange"}
 # Human colours: a qualitative palette without yellow, so no human is mistaken for the robot.
 _HUMAN_PALETTE = (
-    "tab:blue", "tab:red", "tab:green", "tab:purple", "tab:cyan", "tab:pink", "tab:brown", "tab:gray",
-    "navy", "teal", "darkorange", "olive", "crimson", "indigo", "slategray", "lime",
+    "tab:blue",
+    "tab:red",
+    "tab:green",
+    "tab:purple",
+    "tab:cyan",
+    "tab:pink",
+    "tab:brown",
+    "tab:gray",
+    "navy",
+    "teal",
+    "darkorange",
+    "olive",
+    "crimson",
+    "indigo",
+    "slategray",
+    "lime",
 )
 
 
@@ -29,8 +43,13 @@ def human_color(i: int) -> str:
 
 # Training runs: one colour per algorithm in every figure (the report's curves and figures/figure4_*.png
 # list the same runs in different orders, so a colour taken from the position would change between them).
-RUN_COLORS = {"dvl": "tab:blue", "a2cmp": "tab:orange", "a2cmp_noil": "tab:green", "sarl": "tab:purple",
-              "a2cmp_attention": "tab:brown"}
+RUN_COLORS = {
+    "dvl": "tab:blue",
+    "a2cmp": "tab:orange",
+    "a2cmp_noil": "tab:green",
+    "sarl": "tab:purple",
+    "a2cmp_attention": "tab:brown",
+}
 _RUN_SPARE = ("tab:red", "tab:pink", "tab:gray", "tab:olive", "tab:cyan")
 
 

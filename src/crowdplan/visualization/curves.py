@@ -30,8 +30,9 @@ def moving_average(x: np.ndarray, window: int) -> np.ndarray:
     return (c[i] - c[lo]) / (i - lo)
 
 
-def convergence_episode(smoothed: np.ndarray, episodes: np.ndarray | None = None, tolerance: float = 0.1,
-                        hold: int = 1) -> int | None:
+def convergence_episode(
+    smoothed: np.ndarray, episodes: np.ndarray | None = None, tolerance: float = 0.1, hold: int = 1
+) -> int | None:
     """First episode after which the smoothed curve stays near its final value.
 
     Criterion: let F be the last value of the smoothed curve and
@@ -115,8 +116,9 @@ def load_run(run_dir: str | Path, label: str | None = None) -> RunCurves:
     run_dir = Path(run_dir)
     path = run_dir / "metrics.jsonl"
     if not path.is_file():
-        raise CrowdplanError(f"{str(run_dir)!r} has no metrics.jsonl; "
-                             "pass a training run folder (or a reproduce folder)")
+        raise CrowdplanError(
+            f"{str(run_dir)!r} has no metrics.jsonl; pass a training run folder (or a reproduce folder)"
+        )
     rows = _read_jsonl(path)
     if not rows:
         raise CrowdplanError(f"{str(path)!r} holds no episodes yet")
@@ -165,22 +167,38 @@ def find_runs(paths: Sequence[str | Path]) -> list[Path]:
     return out
 
 
-def plot_training_curves(run_dirs: Sequence[str | Path], path: str | Path, *, window: int = 100,
-                         tolerance: float = 0.1, labels: Sequence[str] | None = None, width_in: float = 8.0,
-                         height_in: float = 8.0, dpi: int = 100) -> list[CurveSummary]:
+def plot_training_curves(
+    run_dirs: Sequence[str | Path],
+    path: str | Path,
+    *,
+    window: int = 100,
+    tolerance: float = 0.1,
+    labels: Sequence[str] | None = None,
+    width_in: float = 8.0,
+    height_in: float = 8.0,
+    dpi: int = 100,
+) -> list[CurveSummary]:
     """Write the training-curve figure to ``path`` and return one :class:`CurveSummary` per run.
 
     See :func:`training_curves_figure` for the panels and arguments.
     """
-    fig, summaries = training_curves_figure(run_dirs, window=window, tolerance=tolerance, labels=labels,
-                                            width_in=width_in, height_in=height_in, dpi=dpi)
+    fig, summaries = training_curves_figure(
+        run_dirs, window=window, tolerance=tolerance, labels=labels, width_in=width_in, height_in=height_in, dpi=dpi
+    )
     save_figure(fig, path)
     return summaries
 
 
-def training_curves_figure(run_dirs: Sequence[str | Path], *, window: int = 100, tolerance: float = 0.1,
-                           labels: Sequence[str] | None = None, width_in: float = 8.0, height_in: float = 8.0,
-                           dpi: int = 100):
+def training_curves_figure(
+    run_dirs: Sequence[str | Path],
+    *,
+    window: int = 100,
+    tolerance: float = 0.1,
+    labels: Sequence[str] | None = None,
+    width_in: float = 8.0,
+    height_in: float = 8.0,
+    dpi: int = 100,
+):
     """Reward per episode with its moving average, and rolling success and collision rates, runs overlaid.
 
     Each run's convergence episode (:func:`convergence_episode` of the reward's
@@ -223,12 +241,29 @@ def training_curves_figure(run_dirs: Sequence[str | Path], *, window: int = 100,
         axes[2].plot(run.episode, collision, color=color, linewidth=1.4, label=run.label)
         val = [v for v in run.validation if "episode" in v and "success_rate" in v]
         if val:
-            axes[1].plot([v["episode"] for v in val], [v["success_rate"] for v in val], "o", color=color,
-                         markersize=4, markeredgecolor="black", markeredgewidth=0.4)
+            axes[1].plot(
+                [v["episode"] for v in val],
+                [v["success_rate"] for v in val],
+                "o",
+                color=color,
+                markersize=4,
+                markeredgecolor="black",
+                markeredgewidth=0.4,
+            )
         if conv is not None:
             axes[0].axvline(conv, color=color, linestyle=":", linewidth=1.2)
-        summaries.append(CurveSummary(run.label, int(len(run.episode)), float(ma[-1]), float(success[-1]),
-                                      float(collision[-1]), conv, level_episode(ma, level, run.episode), level))
+        summaries.append(
+            CurveSummary(
+                run.label,
+                int(len(run.episode)),
+                float(ma[-1]),
+                float(success[-1]),
+                float(collision[-1]),
+                conv,
+                level_episode(ma, level, run.episode),
+                level,
+            )
+        )
     axes[0].set_ylabel(f"reward (MA {window})")
     axes[0].set_title("training reward per episode; dotted: convergence episode", fontsize="medium")
     axes[1].set_ylabel("success rate")

@@ -75,8 +75,10 @@ def gather(root: str | Path) -> ReportInputs:
     summaries: dict[str, dict] = {}
     summary_path = next((p for p in (root / "eval" / "summary.json", root / "summary.json") if p.is_file()), None)
     if not (runs or records or summary_path):
-        raise CrowdplanError(f"{str(root)!r} is not a run folder: it has no metrics.jsonl, eval/summary.json or "
-                             "records_<policy>.npz (pass a training, reproduce or demo output folder)")
+        raise CrowdplanError(
+            f"{str(root)!r} is not a run folder: it has no metrics.jsonl, eval/summary.json or "
+            "records_<policy>.npz (pass a training, reproduce or demo output folder)"
+        )
     if summary_path is not None:
         try:
             summaries = json.loads(summary_path.read_text())
@@ -87,8 +89,10 @@ def gather(root: str | Path) -> ReportInputs:
             summaries[name] = summarize(recs, cfg.reward, cfg.sim.discomfort_dist_m)
             notes.append(f"Table 3 row {name!r} is computed from its saved records (no decision time measured).")
     if not records:
-        notes.append(f"{root} holds no saved episode records (eval/records_<policy>.npz), so there are no "
-                     "trajectories or animations; save them with crowdplan evaluate --records FILE.")
+        notes.append(
+            f"{root} holds no saved episode records (eval/records_<policy>.npz), so there are no "
+            "trajectories or animations; save them with crowdplan evaluate --records FILE."
+        )
     return ReportInputs(root, cfg, config_text, runs, summaries, records, notes, record_cfgs)
 
 
@@ -133,9 +137,17 @@ pre{background:#f6f6f6;padding:1em;overflow:auto;font-size:12px}pre.config{colum
 figcaption{font-size:13px;color:#555}"""
 
 
-def write_report(root: str | Path, out: str | Path, *, cases: int = 4, animations: int = 2, window: int = 100,
-                 dpi: int = 90, max_frames: int | None = 80,
-                 progress: bool = True) -> tuple[Path, Path]:
+def write_report(
+    root: str | Path,
+    out: str | Path,
+    *,
+    cases: int = 4,
+    animations: int = 2,
+    window: int = 100,
+    dpi: int = 90,
+    max_frames: int | None = 80,
+    progress: bool = True,
+) -> tuple[Path, Path]:
     """Write ``out`` (HTML) and its Markdown twin ``out`` with suffix ``.md``; return both paths.
 
     Args:
@@ -170,8 +182,10 @@ def write_report(root: str | Path, out: str | Path, *, cases: int = 4, animation
         (assets / name).write_bytes(payload)
         mime = "image/gif" if name.endswith(".gif") else "image/png"
         uri = f"data:{mime};base64,{base64.b64encode(payload).decode('ascii')}"
-        html_parts.append(f'<figure><img src="{uri}" alt="{html.escape(caption)}">'
-                          f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+        html_parts.append(
+            f'<figure><img src="{uri}" alt="{html.escape(caption)}">'
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+        )
         md_parts.append(f"![{caption}]({assets.name}/{name})\n\n*{caption}*\n")
 
     def section(title: str) -> None:
@@ -194,8 +208,10 @@ def write_report(root: str | Path, out: str | Path, *, cases: int = 4, animation
         text(_case_counts(data.summaries))
         html_parts.append(_md_table_to_html(md))
         md_parts.append(md + "\n")
-        text("Columns: success / collision / timeout rates, mean navigation time of successful episodes, "
-             "decision time per step; the last column is the paper's success/collision/timeout/time.")
+        text(
+            "Columns: success / collision / timeout rates, mean navigation time of successful episodes, "
+            "decision time per step; the last column is the paper's success/collision/timeout/time."
+        )
     else:
         text("No evaluation results and no policy could be run.", "note")
 
@@ -203,17 +219,25 @@ def write_report(root: str | Path, out: str | Path, *, cases: int = 4, animation
     if data.runs:
         fig, summaries = training_curves_figure(data.runs, window=window, dpi=dpi)
         image("curves.png", figure_png(fig), f"Reward, success and collision rate over training (window {window}).")
-        rows = ["| run | episodes | final reward (MA) | final success | final collision | converged at "
-                "| reaches shared level at |", "|---|---|---|---|---|---|---|"]
-        rows += [f"| {s.label} | {s.episodes} | {s.final_reward_ma:.3f} | {s.final_success_rate:.2f} | "
-                 f"{s.final_collision_rate:.2f} | {s.convergence_episode or 'not yet'} | "
-                 f"{s.level_episode or 'never'} |" for s in summaries]
+        rows = [
+            "| run | episodes | final reward (MA) | final success | final collision | converged at "
+            "| reaches shared level at |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        rows += [
+            f"| {s.label} | {s.episodes} | {s.final_reward_ma:.3f} | {s.final_success_rate:.2f} | "
+            f"{s.final_collision_rate:.2f} | {s.convergence_episode or 'not yet'} | "
+            f"{s.level_episode or 'never'} |"
+            for s in summaries
+        ]
         html_parts.append(_md_table_to_html("\n".join(rows)))
         md_parts.append("\n".join(rows) + "\n")
-        text(f"Converged at: first episode after which the {window}-episode moving average of the reward stays within "
-             "10% of the average's range of its final value, for at least one window. Reaches shared level at: first "
-             "episode at which that average reaches 90% of the way from the lowest starting average to the best "
-             f"final average of the runs shown ({summaries[0].level:.3f} here), so a flat failing curve never does.")
+        text(
+            f"Converged at: first episode after which the {window}-episode moving average of the reward stays within "
+            "10% of the average's range of its final value, for at least one window. Reaches shared level at: first "
+            "episode at which that average reaches 90% of the way from the lowest starting average to the best "
+            f"final average of the runs shown ({summaries[0].level:.3f} here), so a flat failing curve never does."
+        )
     else:
         text("No training metrics in this folder.", "note")
 
@@ -239,20 +263,32 @@ def write_report(root: str | Path, out: str | Path, *, cases: int = 4, animation
         run_cfg = data.record_cfgs.get(name, data.cfg)
         actions = ActionSet(run_cfg.actions, run_cfg.sim)  # the run's own headings (unicycle: turns of +-45 deg)
         for rec in _pick_animated(recs, animations):
-            gif = save_animation(rec, assets / f"{name}_case{rec.case.index}.gif", dpi=int(dpi * 0.8),
-                                 max_frames=max_frames, progress=progress, title=f"{name}, test case {rec.case.index}",
-                                 actions=actions)
-            image(gif.name, gif.read_bytes(), f"{name}, case {rec.case.index}: {rec.outcome.name.lower()} at "
-                                              f"{rec.time_s:.2f} s.")
+            gif = save_animation(
+                rec,
+                assets / f"{name}_case{rec.case.index}.gif",
+                dpi=int(dpi * 0.8),
+                max_frames=max_frames,
+                progress=progress,
+                title=f"{name}, test case {rec.case.index}",
+                actions=actions,
+            )
+            image(
+                gif.name,
+                gif.read_bytes(),
+                f"{name}, case {rec.case.index}: {rec.outcome.name.lower()} at {rec.time_s:.2f} s.",
+            )
 
     section("Configuration")
     cfg_text = data.config_text or "(no config.toml: defaults assumed)"
     html_parts.append(f'<pre class="config">{html.escape(cfg_text)}</pre>')
     md_parts.append(f"```toml\n{cfg_text}\n```\n")
 
-    page = (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>'
-            f"<style>{_CSS}</style></head><body><h1>{html.escape(title)}</h1>\n" + "\n".join(html_parts)
-            + "\n</body></html>\n")
+    page = (
+        f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>'
+        f"<style>{_CSS}</style></head><body><h1>{html.escape(title)}</h1>\n"
+        + "\n".join(html_parts)
+        + "\n</body></html>\n"
+    )
     out.write_text(page)
     md_path = out.with_suffix(".md")
     md_path.write_text(f"# {title}\n\n" + "\n".join(md_parts))

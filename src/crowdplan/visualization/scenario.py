@@ -26,8 +26,14 @@ from crowdplan.visualization.common import (
 )
 
 
-def draw_scenario(ax, record: EpisodeRecord, *, scenario: str = "circle_crossing", size_m: float | None = None,
-                  title: str | None = None) -> None:
+def draw_scenario(
+    ax,
+    record: EpisodeRecord,
+    *,
+    scenario: str = "circle_crossing",
+    size_m: float | None = None,
+    title: str | None = None,
+) -> None:
     """Draw the area, the agents at their starts (to scale) and dashed lines to their goals.
 
     Args:
@@ -55,20 +61,48 @@ def draw_scenario(ax, record: EpisodeRecord, *, scenario: str = "circle_crossing
 
     def agent(xy, goal_xy, r, face, edge, text):
         ax.add_patch(Circle(xy, r, facecolor=face, edgecolor=edge, alpha=0.85, zorder=3))
-        ax.add_patch(FancyArrowPatch(xy, goal_xy, arrowstyle="-|>", mutation_scale=9, linestyle=(0, (4, 3)),
-                                     color=edge, alpha=0.7, shrinkA=r * 20, zorder=2))
+        ax.add_patch(
+            FancyArrowPatch(
+                xy,
+                goal_xy,
+                arrowstyle="-|>",
+                mutation_scale=9,
+                linestyle=(0, (4, 3)),
+                color=edge,
+                alpha=0.7,
+                shrinkA=r * 20,
+                zorder=2,
+            )
+        )
         ax.annotate(text, xy, fontsize=7, ha="center", va="center", zorder=4)
 
     draw_obstacles(ax, record)
     agent(start, goal, float(robot[R_RADIUS]), ROBOT_COLOR, ROBOT_EDGE, "R")
-    ax.plot(*goal, marker="*", markersize=13, color=GOAL_COLOR, markeredgecolor="black", markeredgewidth=0.5,
-            linestyle="none", zorder=5, label="robot goal")
+    ax.plot(
+        *goal,
+        marker="*",
+        markersize=13,
+        color=GOAL_COLOR,
+        markeredgecolor="black",
+        markeredgewidth=0.5,
+        linestyle="none",
+        zorder=5,
+        label="robot goal",
+    )
     for i in range(humans.shape[0]):
         c = human_color(i)
         agent(humans[i, [H_PX, H_PY]], record.human_goals[i], float(humans[i, H_RADIUS]), c, c, f"{i + 1}")
         ax.plot(*record.human_goals[i], marker="+", markersize=8, color=c, zorder=4)
-    ax.plot([], [], marker="o", markersize=8, color=ROBOT_COLOR, markeredgecolor=ROBOT_EDGE, linestyle="none",
-            label="robot (R)")
+    ax.plot(
+        [],
+        [],
+        marker="o",
+        markersize=8,
+        color=ROBOT_COLOR,
+        markeredgecolor=ROBOT_EDGE,
+        linestyle="none",
+        label="robot (R)",
+    )
     ax.plot([], [], marker="+", markersize=8, color="gray", linestyle="none", label="human goals")
     n = humans.shape[0]
     default = f"{scenario.replace('_', ' ')}, {n} humans ({record.case.phase} case {record.case.index})"
@@ -76,8 +110,15 @@ def draw_scenario(ax, record: EpisodeRecord, *, scenario: str = "circle_crossing
     ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
 
 
-def scenario_figure(record: EpisodeRecord, path: str | Path | None = None, *, scenario: str = "circle_crossing",
-                    size_m: float | None = None, size_in: float = 5.0, dpi: int = 100):
+def scenario_figure(
+    record: EpisodeRecord,
+    path: str | Path | None = None,
+    *,
+    scenario: str = "circle_crossing",
+    size_m: float | None = None,
+    size_in: float = 5.0,
+    dpi: int = 100,
+):
     """The scenario of one case as a square figure of ``size_in * dpi`` pixels; saved to ``path`` when given."""
     fig = new_figure(size_in, size_in, dpi)
     ax = fig.add_subplot(1, 1, 1)
@@ -87,9 +128,16 @@ def scenario_figure(record: EpisodeRecord, path: str | Path | None = None, *, sc
     return fig
 
 
-def scenario_grid(records: Sequence[EpisodeRecord], path: str | Path | None = None, *, cols: int | None = None,
-                  scenario: str = "circle_crossing", size_m: float | None = None, panel_in: float = 4.0,
-                  dpi: int = 100):
+def scenario_grid(
+    records: Sequence[EpisodeRecord],
+    path: str | Path | None = None,
+    *,
+    cols: int | None = None,
+    scenario: str = "circle_crossing",
+    size_m: float | None = None,
+    panel_in: float = 4.0,
+    dpi: int = 100,
+):
     """The scenarios of several cases side by side, ``cols`` per row."""
     n = len(records)
     cols = cols or (2 if n == 4 else min(max(n, 1), 3))

@@ -38,9 +38,18 @@ def _circles(ax, xy: np.ndarray, radii: np.ndarray, face, edge, alphas: np.ndarr
 
     faces = np.array([to_rgba(face, a) for a in alphas])
     edges = np.array([to_rgba(edge, min(1.0, a + 0.2)) for a in alphas])
-    coll = EllipseCollection(2 * radii, 2 * radii, np.zeros_like(radii), units="xy", offsets=xy,
-                             offset_transform=ax.transData, facecolors=faces, edgecolors=edges, linewidths=0.6,
-                             zorder=zorder)
+    coll = EllipseCollection(
+        2 * radii,
+        2 * radii,
+        np.zeros_like(radii),
+        units="xy",
+        offsets=xy,
+        offset_transform=ax.transData,
+        facecolors=faces,
+        edgecolors=edges,
+        linewidths=0.6,
+        zorder=zorder,
+    )
     ax.add_collection(coll)
 
 
@@ -56,8 +65,16 @@ def _label_steps(xy: np.ndarray, radii: np.ndarray, every: int) -> list[int]:
     return out
 
 
-def draw_trajectories(ax, record: EpisodeRecord, *, label_every: int = 4, fade: bool = True, legend: bool = True,
-                      bounds: tuple[float, float, float, float] | None = None, title: str | None = None) -> None:
+def draw_trajectories(
+    ax,
+    record: EpisodeRecord,
+    *,
+    label_every: int = 4,
+    fade: bool = True,
+    legend: bool = True,
+    bounds: tuple[float, float, float, float] | None = None,
+    title: str | None = None,
+) -> None:
     """Draw one episode on ``ax``.
 
     Args:
@@ -89,22 +106,48 @@ def draw_trajectories(ax, record: EpisodeRecord, *, label_every: int = 4, fade: 
         ax.plot(g[0], g[1], marker="+", color=human_color(i), markersize=6, alpha=0.8, zorder=2.5)
     ax.plot(*robot_xy[0], marker="o", markersize=5, color="black", linestyle="none", zorder=5, label="robot start")
     goal = record.robot[0, [R_GX, R_GY]]
-    ax.plot(*goal, marker="*", markersize=12, color=GOAL_COLOR, markeredgecolor="black", markeredgewidth=0.5,
-            linestyle="none", zorder=5, label="robot goal")
+    ax.plot(
+        *goal,
+        marker="*",
+        markersize=12,
+        color=GOAL_COLOR,
+        markeredgecolor="black",
+        markeredgewidth=0.5,
+        linestyle="none",
+        zorder=5,
+        label="robot goal",
+    )
     hit = collision_point(record)
     if hit is not None:
-        ax.plot(*hit, marker="X", markersize=13, color="red", markeredgecolor="black", markeredgewidth=0.6,
-                linestyle="none", zorder=6, label="collision")
-    ax.plot([], [], marker="o", markersize=7, color=ROBOT_COLOR, markeredgecolor=ROBOT_EDGE, linestyle="none",
-            label="robot")
+        ax.plot(
+            *hit,
+            marker="X",
+            markersize=13,
+            color="red",
+            markeredgecolor="black",
+            markeredgewidth=0.6,
+            linestyle="none",
+            zorder=6,
+            label="collision",
+        )
+    ax.plot(
+        [], [], marker="o", markersize=7, color=ROBOT_COLOR, markeredgecolor=ROBOT_EDGE, linestyle="none", label="robot"
+    )
     draw_obstacles(ax, record)
     style_world_axes(ax, bounds or world_bounds([record]), describe(record) if title is None else title)
     if legend:
         ax.legend(loc="upper right", fontsize=6, framealpha=0.8, markerscale=0.7)
 
 
-def trajectory_figure(record: EpisodeRecord, path: str | Path | None = None, *, size_in: float = 6.0, dpi: int = 100,
-                      label_every: int = 4, fade: bool = True):
+def trajectory_figure(
+    record: EpisodeRecord,
+    path: str | Path | None = None,
+    *,
+    size_in: float = 6.0,
+    dpi: int = 100,
+    label_every: int = 4,
+    fade: bool = True,
+):
     """One episode as a square figure of ``size_in * dpi`` pixels; saved to ``path`` when given."""
     fig = new_figure(size_in, size_in, dpi)
     ax = fig.add_subplot(1, 1, 1)
@@ -114,9 +157,19 @@ def trajectory_figure(record: EpisodeRecord, path: str | Path | None = None, *, 
     return fig
 
 
-def trajectory_grid(records: Sequence[EpisodeRecord], path: str | Path | None = None, *, cols: int | None = None,
-                    panel_in: float = 4.0, dpi: int = 100, label_every: int = 4, fade: bool = True,
-                    titles: Sequence[str] | None = None, shared_bounds: bool = True, progress: bool = False):
+def trajectory_grid(
+    records: Sequence[EpisodeRecord],
+    path: str | Path | None = None,
+    *,
+    cols: int | None = None,
+    panel_in: float = 4.0,
+    dpi: int = 100,
+    label_every: int = 4,
+    fade: bool = True,
+    titles: Sequence[str] | None = None,
+    shared_bounds: bool = True,
+    progress: bool = False,
+):
     """Several episodes side by side (the paper shows four), ``cols`` per row (2 for four cases).
 
     The figure is ``cols * panel_in`` by ``rows * panel_in`` inches. With
@@ -139,7 +192,14 @@ def trajectory_grid(records: Sequence[EpisodeRecord], path: str | Path | None = 
         items = tqdm(items, total=n, desc="trajectories", unit="ep", leave=False)
     for k, rec in items:
         ax = fig.add_subplot(rows, cols, k + 1)
-        draw_trajectories(ax, rec, label_every=label_every, fade=fade, legend=k == 0, bounds=bounds,
-                          title=None if titles is None else titles[k])
+        draw_trajectories(
+            ax,
+            rec,
+            label_every=label_every,
+            fade=fade,
+            legend=k == 0,
+            bounds=bounds,
+            title=None if titles is None else titles[k],
+        )
     save_figure(fig, path)
     return fig
