@@ -56,7 +56,8 @@ def test_version_falls_back_to_the_source_tree(monkeypatch):
 def test_run_json_records_provenance(tmp_path):
     cfg = load_config(overrides=["sim.n_humans=2"])
     run = prepare_run_dir(tmp_path / "run", cfg, "dvl", resume=False, overwrite=False)
-    info = json.loads((run / "run.json").read_text())
+    run.release()
+    info = json.loads((run.path / "run.json").read_text())
     assert info["algo"] == "dvl"
     assert info["versions"]["numpy"] == metadata.version("numpy")
     assert {"crowdplan_version", "git_commit", "host", "python"} <= set(info)
