@@ -29,6 +29,17 @@ class ConfigValueError(CrowdplanError):
     """A configuration value is out of range; the message names the key and the fix."""
 
 
+def check(cond: bool, key: str, msg: str) -> None:
+    """Raise a one-line :class:`ConfigValueError` naming ``key`` unless ``cond`` holds."""
+    if not cond:
+        raise ConfigValueError(f"{key}: {msg}")
+
+
+def choice(value: str, key: str, options: tuple[str, ...]) -> None:
+    """``value`` must be one of ``options``."""
+    check(value in options, key, f"{value!r} is not one of {', '.join(options)}")
+
+
 MAX_STEPS_PER_EPISODE = 10_000  # sim.time_limit_s / sim.time_step_s (the paper's episode: 100 steps)
 MIN_TIME_STEP_S = 0.01  # below this, ORCA and the kinematics gain nothing and a run's cost explodes
 MAX_TIME_STEP_S = 2.0  # above this, agents jump through each other between steps
