@@ -3,8 +3,9 @@ import numpy as np
 import pytest
 
 from crowdplan.errors import CrowdplanError
-from crowdplan.visualization import animation
-from crowdplan.visualization.animation import frame_steps, pick_overlay, render_frames, save_animation
+from crowdplan.visualization import animation, video
+from crowdplan.visualization.animation import pick_overlay
+from crowdplan.visualization.video import frame_steps, render_frames, save_animation
 
 
 def test_gif_has_many_frames_of_the_expected_size(tmp_path, records):
@@ -48,7 +49,7 @@ def test_mp4_with_ffmpeg(tmp_path, records):
 
 
 def test_mp4_falls_back_to_gif_without_ffmpeg(tmp_path, records, monkeypatch, capsys):
-    monkeypatch.setattr(animation, "find_ffmpeg", lambda: None)
+    monkeypatch.setattr(video, "find_ffmpeg", lambda: None)
     out = save_animation(records[0], tmp_path / "ep.mp4", size_in=2.0, dpi=30, max_frames=3, progress=False)
     assert out == tmp_path / "ep.gif" and out.is_file()
     assert "no ffmpeg" in capsys.readouterr().err

@@ -7,9 +7,9 @@ from matplotlib.collections import LineCollection
 from crowdplan.config import load_config
 from crowdplan.policies.orca import OrcaPolicy
 from crowdplan.rollout import cases_for, run_episodes
-from crowdplan.visualization.animation import render_frames
 from crowdplan.visualization.scenario import scenario_figure
 from crowdplan.visualization.trajectories import trajectory_figure
+from crowdplan.visualization.video import render_frames
 
 
 @pytest.fixture(scope="module")

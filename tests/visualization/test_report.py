@@ -101,6 +101,7 @@ def test_figure_modules_import_matplotlib_only_when_drawing():
 
     code = (
         "import sys, crowdplan.records, crowdplan.visualization.report, crowdplan.visualization.animation, "
+        "crowdplan.visualization.video, "
         "crowdplan.visualization.trajectories, crowdplan.visualization.curves, crowdplan.visualization.scenario; "
         "sys.exit('matplotlib' in sys.modules)"
     )
@@ -121,14 +122,14 @@ def test_first_case_failing_is_animated_once(records):
 def test_report_says_how_many_test_cases_ran_and_animates_with_the_runs_actions(tmp_path, tiny_cfg, monkeypatch):
     import dataclasses
 
-    from crowdplan.visualization import animation
+    from crowdplan.visualization import video
 
     cfg = dataclasses.replace(tiny_cfg, sim=dataclasses.replace(tiny_cfg.sim, kinematics="unicycle"))
     root = make_repro(tmp_path / "repro", cfg)
     seen = []
-    real = animation.save_animation
+    real = video.save_animation
     monkeypatch.setattr(
-        animation, "save_animation", lambda rec, path, **kw: seen.append(kw["actions"]) or real(rec, path, **kw)
+        video, "save_animation", lambda rec, path, **kw: seen.append(kw["actions"]) or real(rec, path, **kw)
     )
     html_path, md_path = write_report(root, tmp_path / "report.html", **FAST)
     assert "Each policy ran the same 3 test cases." in html_path.read_text()

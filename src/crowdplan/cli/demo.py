@@ -25,8 +25,8 @@ def run(args: argparse.Namespace) -> int:
     from crowdplan.policies.registry import make_policy
     from crowdplan.records import save_records
     from crowdplan.types import Outcome
-    from crowdplan.visualization.animation import save_animation
     from crowdplan.visualization.trajectories import trajectory_grid
+    from crowdplan.visualization.video import save_animation
 
     t0 = time.perf_counter()
     out = check_output_dir(args.out, "--out folder")

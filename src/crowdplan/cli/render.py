@@ -144,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {args.out}")
     if args.animate:
         from crowdplan.envs.actions import ActionSet
-        from crowdplan.visualization.animation import save_animation
+        from crowdplan.visualization.video import save_animation
 
         target = Path(args.animate)
         who = Path(args.records).stem.removeprefix("records_") if args.records else args.policy

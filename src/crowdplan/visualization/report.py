@@ -160,11 +160,11 @@ def write_report(
     """
     from crowdplan.evaluation.table import table3
     from crowdplan.paths import check_output_dir, check_output_file
-    from crowdplan.visualization.animation import save_animation
     from crowdplan.visualization.common import figure_png
     from crowdplan.visualization.curves import training_curves_figure
     from crowdplan.visualization.scenario import scenario_figure
     from crowdplan.visualization.trajectories import trajectory_grid
+    from crowdplan.visualization.video import save_animation
 
     out = Path(out)
     if out.suffix.lower() not in (".html", ".htm"):
