@@ -11,7 +11,7 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 
 # Lowest first. A module belongs to the longest prefix that names it.
 LAYERS = [
-    ("crowdplan", "crowdplan.errors", "crowdplan.types"),
+    ("crowdplan", "crowdplan.errors", "crowdplan.types", "crowdplan.processes"),
     ("crowdplan.config",),
     # Pure checkpoint I/O (safetensors + JSON, and config's size limits); the policies layer reads it.
     ("crowdplan.training.checkpoint",),

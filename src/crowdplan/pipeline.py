@@ -10,7 +10,6 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
-import signal
 import sys
 import time
 from dataclasses import replace
@@ -19,6 +18,7 @@ from pathlib import Path
 from crowdplan.config import Config, save_config
 from crowdplan.config.legacy import load_stored_config
 from crowdplan.errors import CrowdplanError
+from crowdplan.processes import die_with_parent
 from crowdplan.training.checkpoint import CheckpointError, load_checkpoint
 from crowdplan.training.logs import write_atomic
 from crowdplan.training.runs import open_run
@@ -238,33 +238,6 @@ def _train_logged(cfg: Config, run_dir: Path, log: Path, parent_pid: int) -> Non
         status = run_status(run_dir)
         if status != "done":
             train("a2cmp", cfg, run_dir, resume=status == "partial", overwrite=False, teacher=None, progress=False)
-
-
-def die_with_parent(parent_pid: int, poll_s: float = 0.5) -> None:
-    """End this process as soon as ``parent_pid`` is gone, however it went (SIGTERM, SIGKILL, crash).
-
-    Linux: the kernel sends SIGTERM at the parent's death (``PR_SET_PDEATHSIG``). Everywhere,
-    a daemon thread also polls the parent pid, which changes when the parent dies (the
-    child is re-parented), in case the signal is unavailable or the parent died first.
-    """
-    import threading
-
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
-
-            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # 1 = PR_SET_PDEATHSIG
-        except (OSError, AttributeError):
-            pass
-    if os.getppid() != parent_pid:  # died before the signal was armed
-        os._exit(1)
-
-    def watch() -> None:
-        while os.getppid() == parent_pid:
-            time.sleep(poll_s)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
 
 
 def check_resumable(out: Path, cfg: Config, episodes: int) -> None:
