@@ -23,11 +23,11 @@ from crowdplan.errors import CrowdplanError
 from crowdplan.rollout import EpisodeRecord
 from crowdplan.types import H_PX, H_PY, H_RADIUS, H_VX, H_VY, R_GX, R_GY, R_PX, R_PY, R_RADIUS, R_VX, R_VY
 from crowdplan.visualization.common import (
-    GOAL_COLOR,
     OUTCOME_COLORS,
     ROBOT_COLOR,
     ROBOT_EDGE,
     collision_point,
+    draw_goal,
     draw_obstacles,
     figure_rgb,
     human_color,
@@ -106,16 +106,7 @@ class _Frames:
         edges = [ROBOT_EDGE] + [human_color(i) for i in range(n)]
         for i in range(n):
             self.ax.plot(*record.human_goals[i], marker="+", markersize=8, color=human_color(i), alpha=0.8)
-        self.ax.plot(
-            *record.robot[0, [R_GX, R_GY]],
-            marker="*",
-            markersize=14,
-            color=GOAL_COLOR,
-            markeredgecolor="black",
-            markeredgewidth=0.5,
-            linestyle="none",
-            zorder=5,
-        )
+        draw_goal(self.ax, record.robot[0, [R_GX, R_GY]], 14)
         self.trails = [self.ax.plot([], [], color=e, linewidth=1.0, alpha=0.6)[0] for e in edges]
         radii = np.concatenate([record.robot[:1, R_RADIUS], record.humans[0, :, H_RADIUS]])
         self.circles = EllipseCollection(

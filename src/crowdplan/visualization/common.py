@@ -114,6 +114,21 @@ def world_bounds(records: Sequence[EpisodeRecord], margin_m: float = 0.6) -> tup
     return centre[0] - half, centre[0] + half, centre[1] - half, centre[1] + half
 
 
+def draw_goal(ax, xy, markersize: float, label: str | None = None) -> None:
+    """The robot's goal as a red star, drawn the same in every figure and animation."""
+    ax.plot(
+        *xy,
+        marker="*",
+        markersize=markersize,
+        color=GOAL_COLOR,
+        markeredgecolor="black",
+        markeredgewidth=0.5,
+        linestyle="none",
+        zorder=5,
+        label=label,
+    )
+
+
 def draw_obstacles(ax, record: EpisodeRecord) -> None:
     """The record's static obstacles as thick dark edges (walls, pillar and table outlines)."""
     from matplotlib.collections import LineCollection

@@ -15,9 +15,9 @@ import numpy as np
 from crowdplan.rollout import EpisodeRecord
 from crowdplan.types import H_PX, H_PY, H_RADIUS, R_GX, R_GY, R_PX, R_PY, R_RADIUS
 from crowdplan.visualization.common import (
-    GOAL_COLOR,
     ROBOT_COLOR,
     ROBOT_EDGE,
+    draw_goal,
     draw_obstacles,
     human_color,
     new_figure,
@@ -78,17 +78,7 @@ def draw_scenario(
 
     draw_obstacles(ax, record)
     agent(start, goal, float(robot[R_RADIUS]), ROBOT_COLOR, ROBOT_EDGE, "R")
-    ax.plot(
-        *goal,
-        marker="*",
-        markersize=13,
-        color=GOAL_COLOR,
-        markeredgecolor="black",
-        markeredgewidth=0.5,
-        linestyle="none",
-        zorder=5,
-        label="robot goal",
-    )
+    draw_goal(ax, goal, 13, label="robot goal")
     for i in range(humans.shape[0]):
         c = human_color(i)
         agent(humans[i, [H_PX, H_PY]], record.human_goals[i], float(humans[i, H_RADIUS]), c, c, f"{i + 1}")

@@ -17,11 +17,11 @@ import numpy as np
 from crowdplan.rollout import EpisodeRecord
 from crowdplan.types import H_PX, H_PY, H_RADIUS, R_GX, R_GY, R_PX, R_PY, R_RADIUS
 from crowdplan.visualization.common import (
-    GOAL_COLOR,
     ROBOT_COLOR,
     ROBOT_EDGE,
     collision_point,
     describe,
+    draw_goal,
     draw_obstacles,
     human_color,
     new_figure,
@@ -106,17 +106,7 @@ def draw_trajectories(
         ax.plot(g[0], g[1], marker="+", color=human_color(i), markersize=6, alpha=0.8, zorder=2.5)
     ax.plot(*robot_xy[0], marker="o", markersize=5, color="black", linestyle="none", zorder=5, label="robot start")
     goal = record.robot[0, [R_GX, R_GY]]
-    ax.plot(
-        *goal,
-        marker="*",
-        markersize=12,
-        color=GOAL_COLOR,
-        markeredgecolor="black",
-        markeredgewidth=0.5,
-        linestyle="none",
-        zorder=5,
-        label="robot goal",
-    )
+    draw_goal(ax, goal, 12, label="robot goal")
     hit = collision_point(record)
     if hit is not None:
         ax.plot(
