@@ -23,7 +23,7 @@ from crowdplan.config import OrcaConfig, SimConfig
 from crowdplan.config.world import HUMAN_MODELS
 from crowdplan.sim import social_force
 from crowdplan.sim.geometry import preferred_velocity
-from crowdplan.sim.orca import add_agents, new_simulator
+from crowdplan.sim.orca import crowd_simulator
 from crowdplan.sim.routes import clear_path, keep_out_of_walls
 from crowdplan.sim.state import CrowdState, EpisodeSpec
 
@@ -61,27 +61,9 @@ class MixedHumans:
             raise ValueError("MixedHumans needs the episode spec at reset")
         data = _Slot(spec, self._default, state.slot_segments(slot))
         if np.any(data.model == ORCA):
-            sim = new_simulator(self._orca_cfg, self._dt)
-            add_agents(
-                sim,
-                self._orca_cfg,
-                state.human_pos[slot],
-                state.human_vel[slot],
-                state.human_radius[slot],
-                state.human_v_pref[slot],
-            )
+            sim = crowd_simulator(self._orca_cfg, self._dt, state, slot, self._visible)
             for i in np.flatnonzero(data.model != ORCA).tolist():
                 sim.set_agent_max_neighbors(i, 0)
-            if self._visible:
-                add_agents(
-                    sim,
-                    self._orca_cfg,
-                    state.robot_pos[slot : slot + 1],
-                    state.robot_vel[slot : slot + 1],
-                    state.robot_radius[slot : slot + 1],
-                    state.robot_v_pref[slot : slot + 1],
-                )
-                sim.set_agent_max_neighbors(self._n, 0)
             for vertices in spec.obstacles:
                 sim.add_obstacle(np.asarray(vertices, dtype=float).tolist())
             if spec.obstacles:

@@ -10,7 +10,7 @@ import pyrvo
 
 from crowdplan.config import OrcaConfig, SimConfig
 from crowdplan.sim.geometry import preferred_velocity
-from crowdplan.sim.orca import add_agents, new_simulator
+from crowdplan.sim.orca import crowd_simulator
 from crowdplan.sim.state import CrowdState
 
 _to_tuple = pyrvo.Vector2.to_tuple
@@ -39,29 +39,7 @@ class OrcaHumans:
         self._robot_index = sim_cfg.n_humans  # the robot is added after the humans
 
     def reset(self, slot: int, state: CrowdState) -> None:
-        sim = new_simulator(self._orca_cfg, self._sim_cfg.time_step_s)
-        add_agents(
-            sim,
-            self._orca_cfg,
-            state.human_pos[slot],
-            state.human_vel[slot],
-            state.human_radius[slot],
-            state.human_v_pref[slot],
-        )
-        if self._visible:
-            add_agents(
-                sim,
-                self._orca_cfg,
-                state.robot_pos[slot : slot + 1],
-                state.robot_vel[slot : slot + 1],
-                state.robot_radius[slot : slot + 1],
-                state.robot_v_pref[slot : slot + 1],
-            )
-            # The robot agent only shows the humans where the robot is and how it moves: its own ORCA
-            # velocity is never read (the world moves the robot), so it needs no neighbours and no
-            # preferred velocity. Another agent's ORCA depends only on its neighbours' position,
-            # velocity and radius, so the humans' velocities are exactly as if it had them.
-            sim.set_agent_max_neighbors(self._robot_index, 0)
+        sim = crowd_simulator(self._orca_cfg, self._sim_cfg.time_step_s, state, slot, self._visible)
         self._sims[slot] = sim
         self._calls[slot] = (
             sim.set_agent_position,

@@ -37,6 +37,27 @@ def add_agents(
         sim.add_agent(p, nd, mn, th, tho, r + cfg.radius_margin_m, s, v)
 
 
+def crowd_simulator(cfg: OrcaConfig, time_step_s: float, state, slot: int, robot_visible: bool) -> pyrvo.RVOSimulator:
+    """A simulator of one slot's humans (agents 0..N-1) and, if visible, the robot (agent N).
+
+    The robot agent only shows the humans where the robot is and how it moves: its own ORCA
+    velocity is never read (the world moves the robot), so it needs no neighbours and no
+    preferred velocity. Another agent's ORCA depends only on its neighbours' position,
+    velocity and radius, so the humans' velocities are exactly as if it had them.
+    """
+    sim = new_simulator(cfg, time_step_s)
+    add_agents(
+        sim, cfg, state.human_pos[slot], state.human_vel[slot], state.human_radius[slot], state.human_v_pref[slot]
+    )
+    if robot_visible:
+        one = slice(slot, slot + 1)
+        add_agents(
+            sim, cfg, state.robot_pos[one], state.robot_vel[one], state.robot_radius[one], state.robot_v_pref[one]
+        )
+        sim.set_agent_max_neighbors(state.human_pos.shape[1], 0)
+    return sim
+
+
 def one_step_velocities(
     cfg: OrcaConfig,
     time_step_s: float,
