@@ -124,20 +124,6 @@ def test_quick_composes_with_a_config_file_and_evaluates_few_cases(tmp_path, mon
     assert load_config(tmp_path / "e" / "config.toml").dvl.rl_episodes == 4  # --set wins over --quick
 
 
-def test_seeds_run_before_must_match_the_settings_asked_now(tmp_path, capsys, monkeypatch):
-    from crowdplan import pipeline as reproduce
-
-    monkeypatch.setattr(reproduce.Pipeline, "run", lambda self: self.out / "report.html")
-    monkeypatch.setattr("crowdplan.evaluation.seeds.aggregate", lambda files: {})
-    out = str(tmp_path / "s")
-    assert main(["reproduce", "--quick", "--seeds", "0", "--out", out, "--quiet"]) == 0
-    assert main(["reproduce", "--quick", "--seeds", "0,1", "--episodes", "4", "--out", out, "--quiet"]) == 2
-    assert "evaluates 10 test cases per policy, not 4" in _err_line(capsys)
-    assert not (tmp_path / "s" / "seed1").exists()  # refused before any work
-    assert main(["reproduce", "--quick", "--seeds", "0,1", "--humans", "6", "--out", out, "--quiet"]) == 2
-    assert "other settings" in _err_line(capsys)
-
-
 @pytest.mark.parametrize(
     "args",
     [

@@ -62,12 +62,26 @@ def test_config_is_a_preset_or_a_path_next_to_the_sweep_file(tmp_path):
         ('seeds = [0]\nset = "sim.n_humans=3"\n', "'set' must be a list"),
         ('seeds = [0]\n[grid]\n"sim.n_humans" = 3\n', "'grid' must be a table of non-empty lists"),
         ("seeds = [0\n", "not valid TOML"),
+        ("seeds = [0]\nvariant_folder = 0\n", "'variant_folder' must be true or false"),
+        ('seeds = [0]\nvariant_folder = false\n[grid]\n"sim.n_humans" = [2, 3]\n', "needs it"),
+        ("seeds = [0]\nsummaries = 3\n", "'summaries' must be a folder path"),
+        ("seeds = [0]\nreport = true\n", "'report' must be a table"),
+        ("seeds = [0]\n[report]\nanimation = 1\n", "unknown sweep key report.'animation' (did you mean 'animations'?)"),
+        ("seeds = [0]\n[report]\nmax_frames = 1\n", "'report.max_frames' must be an integer >= 2"),
     ],
 )
 def test_bad_sweep_files_are_one_line_errors(tmp_path, text, message):
     with pytest.raises(SweepSpecError) as err:
         _load(tmp_path, text)
     assert message in str(err.value) and "\n" not in str(err.value)
+
+
+def test_summaries_report_and_folders(tmp_path):
+    spec = _load(tmp_path, 'seeds = [0]\nsummaries = "data/t3"\nvariant_folder = false\n[report]\nanimations = 0\n')
+    assert spec.summaries == (tmp_path / "data" / "t3").resolve() and spec.report == (0, 80)
+    assert spec.variant_dir(spec.variants()[0]) == "." and spec.source == str(tmp_path / "s.toml")
+    plain = _load(tmp_path, "seeds = [0]\n")
+    assert plain.summaries is None and plain.report is None and plain.variant_dir(plain.variants()[0]) == "base"
 
 
 def test_every_runs_config_is_checked_up_front(tmp_path):

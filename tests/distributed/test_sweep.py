@@ -12,7 +12,7 @@ from crowdplan.distributed.spec import load_sweep
 from crowdplan.distributed.sweep import run_sweep
 from crowdplan.training.checkpoint import CheckpointError, load_checkpoint
 
-from .helpers import assert_same_checkpoints, assert_same_results, write_spec
+from .helpers import assert_same_checkpoints, assert_same_results, without_timing, write_spec
 
 ray = pytest.importorskip("ray")
 
@@ -93,3 +93,36 @@ def _run(spec, out, errors):
         run_sweep(spec, out)
     except Exception as err:  # reported by the test thread
         errors.append(err)
+
+
+# The tiny budgets of helpers.TINY on top of --quick, as `reproduce --seeds 0,1 --quick --set ...` writes them.
+REPRODUCE_SET = ["sim.n_humans=2", "dvl.il_epochs=10", "dvl.rl_episodes=10", "a2cmp.rl_episodes=6"]
+
+
+@pytest.mark.slow
+def test_reproduce_seeds_on_ray_gives_the_serial_weights_and_metrics(local_ray, tmp_path):
+    from crowdplan.cli.reproduce import quick_overrides
+    from crowdplan.distributed.reproduce import plan, run_seeds, sweep_text
+
+    # No animations: GIF encoding would dominate the test; the report task still runs.
+    text = sweep_text(None, [*quick_overrides(), *REPRODUCE_SET], [0, 1], 3, (0, 2))
+    serial_out, out = tmp_path / "serial" / "out", tmp_path / "ray" / "out"  # one name: the table's label
+    for folder, serial in ((serial_out, True), (out, False)):
+        spec, resume = plan(folder, text, [0, 1], resume=False, overwrite=False)
+        run_seeds(spec, folder, resume, overwrite=False, serial=serial)
+    assert_same_checkpoints(serial_out, out)
+    assert_same_results(serial_out, out)
+    for seed in (0, 1):
+        assert sorted(json.loads((out / f"seed{seed}/eval/summary.json").read_text())) == [
+            "a2cmp",
+            "a2cmp_noil",
+            "a2cmp_sampled",
+            "dvl",
+            "orca",
+            "straight",
+        ]
+        assert (out / f"seed{seed}/report.html").is_file() and (out / f"seed{seed}/eval/records_a2cmp.npz").is_file()
+    seeds = [json.loads((x / "seeds.json").read_text()) for x in (serial_out, out)]
+    assert without_timing(seeds[0]) == without_timing(seeds[1]) and seeds[0]["dvl"]["success_rate"]["n"] == 2
+    tasks = json.loads((out / "sweep.json").read_text())["tasks"]
+    assert tasks["seed1/train_a2cmp"]["pid"] != os.getpid()  # the seeds ran in Ray workers

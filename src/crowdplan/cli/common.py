@@ -98,6 +98,11 @@ def add_config_args(p: argparse.ArgumentParser) -> None:
 
 
 def config_from_args(args: argparse.Namespace, base_overrides: list[str] | None = None) -> Config:
+    return load_config(args.config, config_overrides(args, base_overrides))
+
+
+def config_overrides(args: argparse.Namespace, base_overrides: list[str] | None = None) -> list[str]:
+    """``base_overrides``, then --set, then the scenario shortcuts, as ``section.key=value`` strings."""
     overrides = list(base_overrides or []) + list(args.overrides)
     if getattr(args, "humans", None) is not None:
         overrides.append(f"sim.n_humans={args.humans}")
@@ -107,7 +112,7 @@ def config_from_args(args: argparse.Namespace, base_overrides: list[str] | None 
         overrides.append("sim.kinematics=unicycle")
     if getattr(args, "visible", None) is not None:
         overrides.append(f"sim.robot_visible={'true' if args.visible else 'false'}")
-    return load_config(args.config, overrides)
+    return overrides
 
 
 # Flags that choose a run's settings: a resumed run keeps its own (config.toml), so they are refused.

@@ -5,7 +5,8 @@ Layout under the sweep folder (a path every node can read and write)::
     sweep.toml, sweep.json               the sweep file as given, the driver's state
     <variant>/seed<k>/config.toml        the resolved config of that seed
     <variant>/seed<k>/dvl|a2cmp|a2cmp_noil   training run folders (one writer each)
-    <variant>/seed<k>/eval/              shards/, summary.json, episodes_<policy>.csv
+    <variant>/seed<k>/eval/              shards/, summary.json, episodes_<policy>.csv (records_<policy>.npz)
+    <variant>/seed<k>/report.html        with a [report] table, as crowdplan reproduce writes it
     <variant>/seed<k>/tasks/<task>.json  attempts, host and process of each task
     results.json, results.md             the aggregate tables
 """
@@ -28,6 +29,7 @@ POLICY_BUILD = {
     "a2cmp_sampled": ("a2cmp", "sample"),
     "a2cmp_noil": ("a2cmp", "greedy"),
 }
+RECORDS_KEPT = 100  # with a report: the episodes of the first cases are saved, as crowdplan reproduce does
 
 
 @dataclass(frozen=True)
@@ -46,8 +48,8 @@ def build_graph(spec: SweepSpec, root: Path) -> list[Node]:
     merges: list[str] = []
     for variant in spec.variants():
         for seed in spec.seeds:
-            run_root = root / variant.name / f"seed{seed}"
-            prefix = f"{variant.name}/seed{seed}"
+            run_root = root / spec.variant_dir(variant) / f"seed{seed}"
+            prefix = str(Path(spec.variant_dir(variant)) / f"seed{seed}")
             base_toml = to_toml(spec.run_config(variant, seed))
             trained: dict[str, str] = {}
             for stage in spec.stages():
@@ -85,6 +87,8 @@ def build_graph(spec: SweepSpec, root: Path) -> list[Node]:
                             "start": start,
                             "count": count,
                             "out": str(run_root / "eval" / "shards" / f"{label}_{start}.json"),
+                            "records": spec.report is not None and start < RECORDS_KEPT,
+                            "records_kept": RECORDS_KEPT,
                         },
                         (trained[stage],) if stage else (),
                     )
@@ -98,12 +102,19 @@ def build_graph(spec: SweepSpec, root: Path) -> list[Node]:
                     "labels": list(spec.policies),
                     "phase": spec.phase,
                     "episodes": spec.episodes,
+                    "config_toml": base_toml,
                 },
                 tuple(shard_ids),
             )
             nodes.append(merge)
             merges.append(merge.id)
-    nodes.append(Node("aggregate", "aggregate", {"root": str(root)}, tuple(merges)))
+            if spec.report is not None:
+                animations, frames = spec.report
+                payload = {"run_root": str(run_root), "animations": animations, "max_frames": frames}
+                nodes.append(Node(f"{prefix}/report", "report", payload, (merge.id,)))
+    summaries = str(spec.summaries) if spec.summaries else None
+    payload = {"root": str(root), "summaries": summaries, "command": f"crowdplan sweep {spec.source}"}
+    nodes.append(Node("aggregate", "aggregate", payload, tuple(merges)))
     return nodes
 
 
@@ -111,6 +122,6 @@ def write_run_configs(spec: SweepSpec, root: Path) -> None:
     """Each seed's resolved config beside its runs, for people and for ``crowdplan evaluate --config``."""
     for variant in spec.variants():
         for seed in spec.seeds:
-            folder = root / variant.name / f"seed{seed}"
+            folder = root / spec.variant_dir(variant) / f"seed{seed}"
             folder.mkdir(parents=True, exist_ok=True)
             (folder / "config.toml").write_text(to_toml(spec.run_config(variant, seed)))

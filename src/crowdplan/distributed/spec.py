@@ -16,6 +16,13 @@ Example (every key is optional except ``seeds``)::
     episodes = 500
     phase = "test"
     shards = 1                       # case ranges per policy, each its own task
+
+    summaries = "../docs/data/sweeps/x"   # also one summary file per policy and seed there (crowdplan results)
+    variant_folder = true            # false: runs in <out>/seed<k> (no grid; crowdplan reproduce --seeds)
+
+    [report]                         # also each seed's HTML report, as crowdplan reproduce writes it
+    animations = 2
+    max_frames = 80
 """
 
 from __future__ import annotations
@@ -30,8 +37,20 @@ from pathlib import Path
 from crowdplan.config import Config, load_config
 from crowdplan.errors import CrowdplanError
 
-TOP_KEYS = ("config", "seeds", "set", "ablation", "retries", "grid", "evaluate")
+TOP_KEYS = (
+    "config",
+    "seeds",
+    "set",
+    "ablation",
+    "retries",
+    "grid",
+    "evaluate",
+    "summaries",
+    "variant_folder",
+    "report",
+)
 EVAL_KEYS = ("policies", "episodes", "phase", "shards")
+REPORT_KEYS = ("animations", "max_frames")
 # Evaluated policy -> the training stage whose run folder holds its model (None: nothing to train).
 POLICY_STAGE = {
     "orca": None,
@@ -68,6 +87,14 @@ class SweepSpec:
     phase: str
     shards: int
     text: str  # the file as written, kept in the sweep folder so --resume can tell it has not changed
+    source: str = ""  # the sweep file's path as given, named in the summary files' command
+    summaries: Path | None = None
+    variant_folder: bool = True
+    report: tuple[int, int] | None = None  # (animations, max_frames) of each seed's report
+
+    def variant_dir(self, variant: Variant) -> str:
+        """The folder of a variant's seeds below the sweep folder ("." without variant folders)."""
+        return variant.name if self.variant_folder else "."
 
     def variants(self) -> list[Variant]:
         if not self.grid:
@@ -131,6 +158,19 @@ def _base_config(value, sweep_file: Path) -> Path:
     raise SweepSpecError(f"sweep key 'config': {value!r} is neither a file next to the sweep file nor a preset")
 
 
+def _report(value) -> tuple[int, int] | None:
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise SweepSpecError("sweep key 'report' must be a table, e.g. [report] animations = 2")
+    for key in value:
+        if key not in REPORT_KEYS:
+            raise _unknown(key, REPORT_KEYS, "report.")
+    return _int(value.get("animations", 2), "report.animations", 0), _int(
+        value.get("max_frames", 80), "report.max_frames", 2
+    )
+
+
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read and check a sweep file, including every run's config, so mistakes surface before training."""
     path = Path(path)
@@ -178,6 +218,14 @@ def parse_sweep(data: dict, path: Path, text: str = "") -> SweepSpec:
     phase = ev.get("phase", "test")
     if phase not in ("test", "val"):
         raise SweepSpecError(f"sweep key 'evaluate.phase' must be 'test' or 'val', got {phase!r}")
+    variant_folder = data.get("variant_folder", True)
+    if not isinstance(variant_folder, bool):
+        raise SweepSpecError(f"sweep key 'variant_folder' must be true or false, got {variant_folder!r}")
+    if not variant_folder and grid:
+        raise SweepSpecError("variant_folder = false puts every run in <out>/seed<k>; a sweep with a [grid] needs it")
+    summaries = data.get("summaries")
+    if summaries is not None and (not isinstance(summaries, str) or not summaries):
+        raise SweepSpecError(f"sweep key 'summaries' must be a folder path, got {summaries!r}")
     spec = SweepSpec(
         config=_base_config(data["config"], path) if "config" in data else None,
         seeds=_int_list(data["seeds"], "seeds", 0),
@@ -190,6 +238,10 @@ def parse_sweep(data: dict, path: Path, text: str = "") -> SweepSpec:
         phase=phase,
         shards=_int(ev.get("shards", 1), "evaluate.shards", 1),
         text=text,
+        source=str(path),
+        summaries=(path.parent / summaries).resolve() if summaries else None,
+        variant_folder=variant_folder,
+        report=_report(data.get("report")),
     )
     for variant in spec.variants():  # every run's config must load: one-line errors now, not hours later
         for stage in spec.stages() or ["dvl"]:

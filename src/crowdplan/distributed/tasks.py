@@ -74,30 +74,48 @@ def train_task(payload: dict, *deps: dict) -> dict:
 
 
 def eval_shard_task(payload: dict, *deps: dict) -> dict:
-    """Evaluate one policy on one case range; the rows go to a file, only its path comes back."""
+    """Evaluate one policy on one case range; the rows go to a file, only its path comes back.
+
+    With ``records`` the episodes of the cases below ``records_kept`` go to an .npz beside the
+    rows, for the seed's report.
+    """
     from crowdplan.evaluation.shards import PolicySpec, run_shard
+    from crowdplan.records import save_records
 
     cfg = _config(payload)
     spec = PolicySpec(payload["policy"], payload.get("model"), payload.get("mode", "greedy"))
-    shard = run_shard(cfg, spec, payload["phase"], payload["start"], payload["count"])
+    keep = bool(payload.get("records"))
+    shard = run_shard(cfg, spec, payload["phase"], payload["start"], payload["count"], keep_records=keep)
     path = Path(payload["out"])
     path.parent.mkdir(parents=True, exist_ok=True)
+    out = {"path": str(path), "label": payload["label"], "start": shard.start, "count": len(shard.rows)}
+    if keep and shard.records:
+        kept = shard.records[: payload["records_kept"] - shard.start]
+        out["records"] = str(save_records(kept, path.with_suffix(".npz"), cfg))
     doc = {"start": shard.start, "rows": shard.rows, "decision_time_s": shard.decision_time_s}
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps({**doc, "decisions": shard.decisions}) + "\n")
     tmp.replace(path)
-    return {"path": str(path), "label": payload["label"], "start": shard.start, "count": len(shard.rows)}
+    return out
 
 
 def merge_task(payload: dict, *shards: dict) -> dict:
-    """Merge a run's shards into ``eval/summary.json`` (policy -> summary) and one episode CSV per policy."""
+    """Merge a run's shards into ``eval/summary.json`` (policy -> summary) and one episode CSV per policy.
+
+    Shards that saved episodes are joined, in case order, into ``eval/records_<policy>.npz``.
+    """
     from crowdplan.evaluation.shards import ShardResult, merge_shards
+    from crowdplan.records import load_records, save_records
 
     by_policy: dict[str, list[ShardResult]] = {}
+    saved: dict[str, list[tuple[int, str]]] = {}
     for s in shards:
-        doc = json.loads(Path(s["result"]["path"]).read_text())
+        res = s["result"]
+        doc = json.loads(Path(res["path"]).read_text())
         shard = ShardResult(doc["start"], doc["rows"], doc["decision_time_s"], doc["decisions"])
-        by_policy.setdefault(s["result"]["label"], []).append(shard)
+        by_policy.setdefault(res["label"], []).append(shard)
+        if res.get("records"):
+            saved.setdefault(res["label"], []).append((res["start"], res["records"]))
     ev = Path(payload["eval_dir"])
     summaries = {}
     for policy in payload["labels"]:
@@ -107,8 +125,22 @@ def merge_task(payload: dict, *shards: dict) -> dict:
             writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
             writer.writeheader()
             writer.writerows(rows)
+        if policy in saved:
+            records = [rec for _, f in sorted(saved[policy]) for rec in load_records(f)[0]]
+            save_records(records, ev / f"records_{policy}.npz", _config(payload))
     (ev / "summary.json").write_text(json.dumps(summaries, indent=2) + "\n")
     return {"summary": str(ev / "summary.json"), "episodes": payload["episodes"]}
+
+
+def report_task(payload: dict, *merged: dict) -> dict:
+    """One seed's HTML report (training curves, Table 3, trajectories, animations), as reproduce writes it."""
+    from crowdplan.visualization.report import write_report
+
+    root = Path(payload["run_root"])
+    html, _ = write_report(
+        root, root / "report.html", animations=payload["animations"], max_frames=payload["max_frames"], progress=False
+    )
+    return {"report": str(html)}
 
 
 def aggregate_task(payload: dict, *merged: dict) -> dict:
@@ -116,10 +148,22 @@ def aggregate_task(payload: dict, *merged: dict) -> dict:
     from crowdplan.evaluation.aggregate import write_results
 
     js, md = write_results([payload["root"]], payload["root"])
-    return {"results_json": str(js), "results_md": str(md)}
+    out = {"results_json": str(js), "results_md": str(md)}
+    if payload.get("summaries"):
+        from crowdplan.evaluation.aggregate import write_table_summaries
+
+        files = write_table_summaries([payload["root"]], payload["summaries"], payload["command"])
+        out["summaries"] = [str(f) for f in files]
+    return out
 
 
-TASKS = {"train": train_task, "eval_shard": eval_shard_task, "merge": merge_task, "aggregate": aggregate_task}
+TASKS = {
+    "train": train_task,
+    "eval_shard": eval_shard_task,
+    "merge": merge_task,
+    "report": report_task,
+    "aggregate": aggregate_task,
+}
 
 
 def execute(kind: str, payload: dict, *deps: dict) -> dict:

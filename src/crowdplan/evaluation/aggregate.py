@@ -134,3 +134,35 @@ def write_results(roots: list[str | Path], out_dir: str | Path) -> tuple[Path, P
         "Cells: mean ± std [95% bootstrap CI of the mean] over seeds.\n\n" + results_table(agg) + "\n"
     )
     return js, md
+
+
+def _seed_of(run: str) -> int:
+    if not (run.startswith("seed") and run[4:].isdigit()):
+        raise AggregateError(f"run folder {run!r} is not named seed<k>; summary files are written per seed")
+    return int(run[4:])
+
+
+def write_table_summaries(roots: list[str | Path], out_dir: str | Path, command: str) -> list[Path]:
+    """One summary file per policy and seed, ``<policy>-s<seed>.json``, in the form docs/data/tables.json names.
+
+    These are what ``crowdplan results`` reads (docs/data/measured/ has the same form), so a
+    table built from them has no number typed by hand. With several variants each gets a
+    subfolder of ``out_dir`` named after it.
+    """
+    found = find_summaries(roots)
+    groups = {g: {run: json.loads(f.read_text()) for run, f in runs.items()} for g, runs in found.items()}
+    case_set(groups)
+    out_dir = Path(out_dir)
+    written = []
+    for g, runs in groups.items():
+        folder = out_dir if len(groups) == 1 else out_dir / g
+        folder.mkdir(parents=True, exist_ok=True)
+        for run, summary in runs.items():
+            seed = _seed_of(run)
+            for policy, s in summary.items():
+                clean = {k: None if isinstance(v, float) and math.isnan(v) else v for k, v in s.items()}
+                entry = {"policy": policy, **clean, "seed": seed, "command": command}
+                path = folder / f"{policy}-s{seed}.json"
+                path.write_text(json.dumps(entry, indent=2) + "\n")
+                written.append(path)
+    return written
