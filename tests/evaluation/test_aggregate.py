@@ -64,3 +64,35 @@ def test_tables_from_run_folders_and_the_cli(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "different case sets" in err and err.count("\n") == 1
     assert main(["aggregate", str(tmp_path / "empty")]) == 2
+
+
+def test_summary_files_per_policy_and_seed_for_crowdplan_results(tmp_path, capsys):
+    from crowdplan.evaluation.results import load_entry
+
+    for variant, seed, nav in [("v1", 0, 9.0), ("v1", 1, math.nan), ("v2", 0, 8.0)]:
+        ev = tmp_path / "sweep" / variant / f"seed{seed}" / "eval"
+        ev.mkdir(parents=True)
+        (ev / "summary.json").write_text(json.dumps({"a2cmp": _summary(0.5, nav=nav), "orca": _summary(1.0)}))
+    out = tmp_path / "data" / "sweeps" / "x"
+    assert main(["aggregate", str(tmp_path / "sweep"), "--summaries", str(out)]) == 0
+    assert "wrote 6 summary files" in capsys.readouterr().out
+    assert sorted(p.relative_to(out).as_posix() for p in out.rglob("*.json")) == [
+        "v1/a2cmp-s0.json",
+        "v1/a2cmp-s1.json",
+        "v1/orca-s0.json",
+        "v1/orca-s1.json",
+        "v2/a2cmp-s0.json",
+        "v2/orca-s0.json",
+    ]
+    entry = load_entry(tmp_path / "data", "sweeps/x/v1/a2cmp-s1")  # the form crowdplan results reads
+    assert entry["nav_time_s"] is None and entry["seed"] == 1 and entry["policy"] == "a2cmp"
+    assert entry["command"].startswith("crowdplan aggregate ") and entry["episodes"] == 10
+    one = tmp_path / "one"
+    (one / "seed3" / "eval").mkdir(parents=True)
+    (one / "seed3" / "eval" / "summary.json").write_text(json.dumps({"dvl": _summary(0.9)}))
+    assert main(["aggregate", str(one), "--summaries", str(tmp_path / "flat")]) == 0
+    assert (tmp_path / "flat" / "dvl-s3.json").is_file()  # one variant: no subfolder
+    (one / "run" / "eval").mkdir(parents=True)
+    (one / "run" / "eval" / "summary.json").write_text(json.dumps({"dvl": _summary(0.9)}))
+    assert main(["aggregate", str(one), "--summaries", str(tmp_path / "flat")]) == 2
+    assert "not named seed<k>" in capsys.readouterr().err

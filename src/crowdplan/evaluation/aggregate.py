@@ -152,13 +152,14 @@ def write_table_summaries(roots: list[str | Path], out_dir: str | Path, command:
     found = find_summaries(roots)
     groups = {g: {run: json.loads(f.read_text()) for run, f in runs.items()} for g, runs in found.items()}
     case_set(groups)
+    seeds = {run: _seed_of(run) for runs in groups.values() for run in runs}  # every name checked before a write
     out_dir = Path(out_dir)
     written = []
     for g, runs in groups.items():
         folder = out_dir if len(groups) == 1 else out_dir / g
         folder.mkdir(parents=True, exist_ok=True)
         for run, summary in runs.items():
-            seed = _seed_of(run)
+            seed = seeds[run]
             for policy, s in summary.items():
                 clean = {k: None if isinstance(v, float) and math.isnan(v) else v for k, v in s.items()}
                 entry = {"policy": policy, **clean, "seed": seed, "command": command}
