@@ -4,6 +4,8 @@ import runpy
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_sgd.py"
 
 
@@ -31,3 +33,20 @@ def test_bench_training_quick_prints_one_row_per_algorithm_with_crowdnav_beside(
         assert min(il, act, learn) > 0.0 and abs(total - act - learn) < 2e-3
         assert float(r[6]) > 0.0
     assert rows[1][5] == "CADRL 0.78-0.90 s" and rows[2][7].startswith("SARL 43-69 ms")
+
+
+SWEEP = BENCH.parent / "bench_sweep.py"
+
+
+@pytest.mark.slow
+def test_bench_sweep_times_both_ways_and_compares_their_summaries(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("ray")
+    sweep = tmp_path / "orca.toml"  # nothing to train: the benchmark's own work, not a training, is tested
+    sweep.write_text('config = "quick"\nseeds = [0, 1]\n[evaluate]\npolicies = ["orca"]\nepisodes = 2\n')
+    monkeypatch.setattr(sys, "argv", [str(SWEEP), str(sweep), "--workers", "2"])
+    runpy.run_path(str(SWEEP), run_name="__main__")
+    out = capsys.readouterr().out
+    assert "serial run 1:" in out and "ray run 1:" in out
+    row = [line for line in out.splitlines() if line.startswith("| ") and "workers" not in line][-1].split(" | ")
+    serial, ray, ratio = float(row[2]), float(row[3]), float(row[4])
+    assert serial > 0 and ray > 0 and abs(ratio - ray / serial) < 0.01 and row[5] == "True |"
