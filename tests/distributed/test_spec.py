@@ -91,3 +91,13 @@ def test_every_runs_config_is_checked_up_front(tmp_path):
         _load(tmp_path, 'seeds = [0]\nset = ["dvl.rl_episodes=-5"]\n')
     with pytest.raises(SweepSpecError, match="does not exist"):
         load_sweep(tmp_path / "missing.toml")
+
+
+def test_the_documented_example_is_a_valid_sweep_file(tmp_path):
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "distributed.md").read_text()
+    block = doc[doc.index("## The sweep file") :].split("```toml\n", 1)[1].split("```", 1)[0]
+    spec = _load(tmp_path, block)
+    assert spec.summaries is not None and spec.summaries.name == "NAME" and spec.variant_folder
+    assert spec.report == (2, 80) and spec.shards == 1 and len(spec.variants()) == 2

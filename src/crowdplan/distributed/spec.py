@@ -7,6 +7,8 @@ Example (every key is optional except ``seeds``)::
     set = ["sim.n_humans=5"]         # overrides for every run
     ablation = false                 # also train A2CMP without imitation (evaluated as a2cmp_noil)
     retries = 3                      # Ray retries of a task whose worker died
+    summaries = "../docs/data/sweeps/x"   # also one summary file per policy and seed (crowdplan results)
+    variant_folder = true            # false: runs in <out>/seed<k> (no grid; crowdplan reproduce --seeds)
 
     [grid]                           # every combination is one variant, each trained with every seed
     "sim.robot_visible" = [true, false]
@@ -16,9 +18,6 @@ Example (every key is optional except ``seeds``)::
     episodes = 500
     phase = "test"
     shards = 1                       # case ranges per policy, each its own task
-
-    summaries = "../docs/data/sweeps/x"   # also one summary file per policy and seed there (crowdplan results)
-    variant_folder = true            # false: runs in <out>/seed<k> (no grid; crowdplan reproduce --seeds)
 
     [report]                         # also each seed's HTML report, as crowdplan reproduce writes it
     animations = 2
