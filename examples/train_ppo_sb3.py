@@ -21,12 +21,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import time
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import crowdplan.envs  # noqa: F401  (registers the ids)
+from crowdplan.envs.observation import OBSERVATIONS
 from crowdplan.envs.rewards import step_discount
 from crowdplan.types import Outcome
 
@@ -44,7 +46,12 @@ def parse_args(argv=None) -> argparse.Namespace:
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
-    p.add_argument("--observation", default="flat", choices=("flat", "structured"))
+    p.add_argument("--observation", default="flat", choices=OBSERVATIONS, help="robot_centric: the goal frame")
+    p.add_argument("--batch-size", type=int, default=64, help="PPO minibatch size")
+    p.add_argument("--n-steps", type=int, default=2048, help="PPO rollout length per env (capped by the budget)")
+    p.add_argument("--n-epochs", type=int, default=10, help="PPO epochs per rollout")
+    p.add_argument("--ent-coef", type=float, default=0.0, help="PPO entropy bonus")
+    p.add_argument("--learning-rate", type=float, default=3e-4, help="PPO step size")
     p.add_argument("--eval-episodes", type=int, default=20, help="indexed test cases scored after training")
     p.add_argument("--out", default=None, help="save the trained model here (.zip)")
     p.add_argument("--device", default="cpu")
@@ -87,12 +94,15 @@ def main(argv=None) -> dict:
         venv = make_vec_env(args.env_id, n_envs=args.n_envs, seed=args.seed, env_kwargs=env_kwargs, monitor_dir=dirname)
         cfg = venv.envs[0].unwrapped.cfg
     gamma = float(step_discount(cfg.reward, cfg.sim.time_step_s, cfg.sim.robot_v_pref))
-    n_steps = max(64, min(2048, args.timesteps // args.n_envs))  # one rollout at least, even for a tiny budget
+    n_steps = max(64, min(args.n_steps, args.timesteps // args.n_envs))  # one rollout at least, even for a tiny budget
     model = PPO(
         "MultiInputPolicy" if args.observation == "structured" else "MlpPolicy",
         venv,
         n_steps=n_steps,
-        batch_size=64,
+        batch_size=args.batch_size,
+        n_epochs=args.n_epochs,
+        ent_coef=args.ent_coef,
+        learning_rate=args.learning_rate,
         gamma=gamma,
         seed=args.seed,
         device=args.device,
@@ -140,11 +150,16 @@ def _curve_callback(args: argparse.Namespace, path: Path):
         def __init__(self) -> None:
             super().__init__()
             self.next_at = args.eval_every
+            self.start = time.perf_counter()
 
         def _on_step(self) -> bool:
             if self.num_timesteps >= self.next_at:
                 self.next_at += args.eval_every
-                row = {"timesteps": self.num_timesteps, **score(self.model, args, args.curve_episodes)}
+                row = {
+                    "timesteps": self.num_timesteps,
+                    "wall_s": round(time.perf_counter() - self.start, 1),
+                    **score(self.model, args, args.curve_episodes),
+                }
                 with path.open("a") as f:
                     f.write(json.dumps(row) + "\n")
                 self.model.save(path.with_name("latest.zip"))  # a long run cut short keeps its last point

@@ -34,7 +34,7 @@ def run_episode(env, seed, actions, options=None):
     raise AssertionError("episode never ended")
 
 
-@pytest.mark.parametrize("observation", ["flat", "structured"])
+@pytest.mark.parametrize("observation", ["flat", "structured", "robot_centric"])
 @pytest.mark.parametrize("env_id", sorted(crowdplan.envs.ENV_IDS))
 def test_check_env_passes_for_every_registered_id(env_id, observation):
     env = gym.make(env_id, observation=observation)

@@ -13,7 +13,7 @@ from crowdplan.envs.crowd_env import CrowdNavEnv  # noqa: E402
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "train_ppo_sb3.py"
 
 
-@pytest.mark.parametrize("observation", ["flat", "structured"])
+@pytest.mark.parametrize("observation", ["flat", "structured", "robot_centric"])
 def test_sb3_env_checker_passes(observation):
     from stable_baselines3.common.env_checker import check_env
 

@@ -25,14 +25,16 @@ def _save(model, path):
 
 @pytest.fixture(scope="module")
 def zips(tmp_path_factory):
-    """A PPO trained a little (flat), an untrained A2C (structured) and an untrained PPO on a unicycle robot."""
+    """A PPO trained a little (flat), an untrained A2C (structured), untrained PPOs (unicycle; robot-centric)."""
     d = tmp_path_factory.mktemp("sb3")
     ppo = sb3.PPO("MlpPolicy", CrowdNavSB3VecEnv(4, overrides=TWO), n_steps=32, batch_size=64, n_epochs=1, seed=0)
     ppo.learn(256)
     a2c = sb3.A2C("MultiInputPolicy", CrowdNavSB3VecEnv(2, overrides=TWO, observation="structured"), seed=1)
     uni = ["sim.n_humans=1", "sim.kinematics=unicycle"]
     unicycle = sb3.PPO("MlpPolicy", CrowdNavSB3VecEnv(2, overrides=uni), seed=2)
+    centric = sb3.PPO("MlpPolicy", CrowdNavSB3VecEnv(2, overrides=TWO, observation="robot_centric"), seed=3)
     return {
+        "robot_centric": (_save(centric, d / "centric.zip"), TWO, "robot_centric"),
         "flat": (_save(ppo, d / "ppo.zip"), TWO, "flat"),
         "structured": (_save(a2c, d / "a2c.zip"), TWO, "structured"),
         "unicycle": (_save(unicycle, d / "uni.zip"), uni, "flat"),
@@ -52,7 +54,7 @@ def _gym_loop(model, overrides, observation, case):
     return info["outcome"], np.array(robots)
 
 
-@pytest.mark.parametrize("which", ["flat", "structured", "unicycle"])
+@pytest.mark.parametrize("which", ["flat", "structured", "unicycle", "robot_centric"])
 def test_crowdplan_runs_the_model_as_its_env_does(zips, which):
     path, overrides, observation = zips[which]
     cfg = load_config(None, overrides)

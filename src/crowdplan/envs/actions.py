@@ -82,10 +82,16 @@ class ActionSet:
         """World-frame velocity (B, 2) of action indices whose frame is rotated by ``angle`` (B,)."""
         return rotate_vectors(self.to_velocity(index, v_pref), angle)
 
-    def env_velocity(self, index, v_pref, robot_theta) -> np.ndarray:
-        """World-frame velocity (B, 2) that the env gives action indices (B,): turns from the heading for a unicycle."""
+    def env_velocity(self, index, v_pref, robot_theta, frame: np.ndarray | float = 0.0) -> np.ndarray:
+        """World-frame velocity (B, 2) that the env gives action indices (B,): turns from the heading for a unicycle.
+
+        A holonomic robot's headings are world-frame, or turned by ``frame`` (B,): the goal
+        direction of the robot-centric observation (``observation.action_frame``).
+        """
         if self.relative:
             return self.world_velocity(index, v_pref, robot_theta)
+        if np.any(np.asarray(frame) != 0.0):
+            return self.world_velocity(index, v_pref, frame)
         return self.to_velocity(index, v_pref)
 
     def nearest(self, velocities: np.ndarray, v_pref: float | np.ndarray = 1.0) -> np.ndarray:

@@ -19,6 +19,8 @@ from crowdplan.config import Config, apply_overrides, config_from_dict, config_t
 from crowdplan.envs.actions import ActionSet
 from crowdplan.envs.observation import (
     FLAT,
+    ROBOT_CENTRIC,
+    action_frame,
     check_observation_kind,
     encode,
     n_observed_obstacles,
@@ -102,14 +104,17 @@ def separation_now(state: CrowdState) -> np.ndarray:
     return (centre - state.human_radius - state.robot_radius[:, None]).min(axis=1)
 
 
-def advance(world: CrowdWorld, action_set: ActionSet, cfg: Config, indices: np.ndarray):
+def advance(world: CrowdWorld, action_set: ActionSet, cfg: Config, indices: np.ndarray, kind: str = FLAT):
     """Step every running slot with the given action indices (B,); finished slots are left as they are.
+
+    ``kind`` is the observation kind, whose frame the action headings are read in (:func:`action_frame`).
 
     Returns:
         (events, reward terms {name: (B,)}, rewards (B,), outcome values (B,)).
     """
     st = world.state
-    vel = action_set.env_velocity(indices, st.robot_v_pref, st.robot_theta)
+    frame = action_frame(kind, st.robot_full()) if kind == ROBOT_CENTRIC else 0.0
+    vel = action_set.env_velocity(indices, st.robot_v_pref, st.robot_theta, frame)
     s = cfg.sim
     before = goal_distance(st.robot_pos, st.robot_goal)
     discount = step_discount(cfg.reward, s.time_step_s, st.robot_v_pref)
@@ -159,6 +164,8 @@ class CrowdNavEnv(gym.Env):
     with static obstacles (config ``[world]``, docs/world.md) it also holds
     ``obstacles=Box(K, 5)`` and ``obstacle_mask=Box(K,)``: the robot's K nearest obstacle
     edges as their nearest points in the human layout, at rest and of zero radius.
+    ``observation="robot_centric"``: ``Box(7 + 6N,)`` in the goal frame, with the action
+    headings read in that frame too (:mod:`crowdplan.envs.observation`).
 
     ## Action Space
     ``Discrete(81)``: 0 is stop; ``1 + 5h + s`` moves at heading ``h * 22.5`` degrees and
@@ -198,7 +205,7 @@ class CrowdNavEnv(gym.Env):
     - ``render_mode``: ``None``, ``"human"`` or ``"rgb_array"``.
     - ``phase``: ``"train"``, ``"val"`` or ``"test"``.
     - ``overrides``: ``"section.key=value"`` strings applied on top of ``config``.
-    - ``observation``: ``"flat"`` or ``"structured"``.
+    - ``observation``: ``"flat"``, ``"structured"`` or ``"robot_centric"``.
     - ``scenario``: overrides ``config.sim.scenario`` (the registered ids set it).
 
     ## Version History
@@ -260,7 +267,7 @@ class CrowdNavEnv(gym.Env):
         if not self._running:
             raise CrowdplanError("the episode has ended (or never started); call reset() before step()")
         index = check_actions(action, self.actions, 1)
-        events, terms, reward, outcome = advance(self._world, self.actions, self.cfg, index)
+        events, terms, reward, outcome = advance(self._world, self.actions, self.cfg, index, self.observation)
         terminated = bool(events.collision[0] or events.reached_goal[0])
         truncated = bool(events.timeout[0])
         self._running = not (terminated or truncated)

@@ -12,6 +12,15 @@ nearest obstacle edges, each as its point nearest the robot in the human layout
 with zero velocity and radius, so an encoder that reads humans as a set can read
 them as standing entities; ``"obstacle_mask"`` marks the real rows. The flat
 joint state is the paper's and stays without them (docs/world.md).
+
+``"robot_centric"`` is for learners without the paper's hand-made features (PPO from
+scratch, docs/learning-from-scratch.md): the world-frame joint state makes an MLP learn
+the rotation to the goal from data, which it did not within 1M steps. It is flat,
+7 + 6 N floats, in the goal frame (x towards the goal, the robot at the origin), as
+SARL's rotated state: goal distance, v_pref, radius, velocity, cos/sin of the heading;
+then each human's position, velocity, radius and surface gap, nearest first. The
+discrete actions' headings are then read in the same frame (:func:`action_frame`), so
+"straight to the goal" is one fixed action; the obstacles stay out, as in ``"flat"``.
 """
 
 from __future__ import annotations
@@ -23,9 +32,11 @@ from crowdplan import types as T
 from crowdplan.config import SimConfig, WorldConfig
 from crowdplan.errors import CrowdplanError
 from crowdplan.sim import CrowdState
+from crowdplan.sim.geometry import rotate_vectors
 
-FLAT, STRUCTURED = "flat", "structured"
-OBSERVATIONS = (FLAT, STRUCTURED)
+FLAT, STRUCTURED, ROBOT_CENTRIC = "flat", "structured", "robot_centric"
+OBSERVATIONS = (FLAT, STRUCTURED, ROBOT_CENTRIC)
+CENTRIC_ROBOT_DIM, CENTRIC_HUMAN_DIM = 7, 6  # robot-centric floats: robot, then each human
 
 
 def n_observed_obstacles(world: WorldConfig | None) -> int:
@@ -75,7 +86,9 @@ def observation_space(kind: str, cfg: SimConfig, world: WorldConfig | None = Non
     """The single-episode observation space of ``kind`` for the world ``cfg`` (float32)."""
     r_low, r_high, h_low, h_high = _bounds(cfg, world)
     n_humans = cfg.n_humans
-    if check_observation_kind(kind) == FLAT:
+    if check_observation_kind(kind) == ROBOT_CENTRIC:
+        return _centric_space(r_high, h_high, n_humans)
+    if kind == FLAT:
         low = np.concatenate([r_low, np.tile(h_low, n_humans)])
         high = np.concatenate([r_high, np.tile(h_high, n_humans)])
         return spaces.Box(low, high, dtype=np.float32)
@@ -91,13 +104,70 @@ def observation_space(kind: str, cfg: SimConfig, world: WorldConfig | None = Non
     return spaces.Dict(parts)
 
 
+def _centric_space(r_high: np.ndarray, h_high: np.ndarray, n_humans: int) -> spaces.Box:
+    """Bounds of the robot-centric layout; its first bound is 0 (a distance), which tells it from ``"flat"``."""
+    dist, speed, radius = 2.0 * r_high[T.R_PX], r_high[T.R_VX], h_high[T.H_RADIUS]
+    r_high_c = np.array([dist, r_high[T.R_VPREF], r_high[T.R_RADIUS], speed, speed, 1.0, 1.0], dtype=np.float32)
+    r_low_c = np.array([0.0, 0.0, 0.0, -speed, -speed, -1.0, -1.0], dtype=np.float32)
+    h_high_c = np.array([dist, dist, 2 * speed, 2 * speed, radius, dist], dtype=np.float32)
+    h_low_c = np.array([-dist, -dist, -2 * speed, -2 * speed, 0.0, -dist], dtype=np.float32)
+    low = np.concatenate([r_low_c, np.tile(h_low_c, n_humans)])
+    high = np.concatenate([r_high_c, np.tile(h_high_c, n_humans)])
+    return spaces.Box(low, high, dtype=np.float32)
+
+
+def kind_of_space(space: spaces.Space) -> str:
+    """The observation kind that made ``space``: Dict is structured, a Box whose first low bound is 0 robot-centric."""
+    if isinstance(space, spaces.Dict):
+        return STRUCTURED
+    low = np.asarray(getattr(space, "low", [-1.0])).reshape(-1)
+    return ROBOT_CENTRIC if low.size and low[0] == 0.0 else FLAT
+
+
+def goal_angle(robot: np.ndarray) -> np.ndarray:
+    """Direction (B,) from each robot full state's position to its goal: the robot-centric frame's x axis."""
+    robot = np.asarray(robot, dtype=float)
+    return np.arctan2(robot[:, T.R_GY] - robot[:, T.R_PY], robot[:, T.R_GX] - robot[:, T.R_PX])
+
+
+def action_frame(kind: str, robot: np.ndarray) -> np.ndarray | float:
+    """Angle by which a holonomic robot's action headings turn into the world frame: the goal direction when
+    the observation is robot-centric, else 0 (the world frame, the paper's action set)."""
+    return goal_angle(robot) if kind == ROBOT_CENTRIC else 0.0
+
+
+def _centric(robot: np.ndarray, humans: np.ndarray) -> np.ndarray:
+    """The robot-centric layout (B, 7 + 6N) of robot full states (B, 9) and human observable states (B, N, 5)."""
+    robot = np.asarray(robot, dtype=float)
+    humans = np.asarray(humans, dtype=float)
+    b, n = humans.shape[:2]
+    back = -goal_angle(robot)  # world to goal frame
+    goal = robot[:, [T.R_GX, T.R_GY]] - robot[:, [T.R_PX, T.R_PY]]
+    out = np.empty((b, CENTRIC_ROBOT_DIM + CENTRIC_HUMAN_DIM * n))
+    out[:, 0] = np.hypot(goal[:, 0], goal[:, 1])
+    out[:, 1], out[:, 2] = robot[:, T.R_VPREF], robot[:, T.R_RADIUS]
+    out[:, 3:5] = rotate_vectors(robot[:, [T.R_VX, T.R_VY]], back)
+    heading = robot[:, T.R_THETA] + back
+    out[:, 5], out[:, 6] = np.cos(heading), np.sin(heading)
+    if n:
+        rel = humans[..., [T.H_PX, T.H_PY]] - robot[:, None, [T.R_PX, T.R_PY]]
+        rows = np.empty((b, n, CENTRIC_HUMAN_DIM))
+        rows[..., 0:2] = rotate_vectors(rel, back[:, None])
+        rows[..., 2:4] = rotate_vectors(humans[..., [T.H_VX, T.H_VY]], back[:, None])
+        rows[..., 4] = humans[..., T.H_RADIUS]
+        rows[..., 5] = np.hypot(rel[..., 0], rel[..., 1]) - humans[..., T.H_RADIUS] - robot[:, None, T.R_RADIUS]
+        order = np.argsort(rows[..., 5], axis=1, kind="stable")  # nearest first
+        out[:, CENTRIC_ROBOT_DIM:] = np.take_along_axis(rows, order[..., None], axis=1).reshape(b, -1)
+    return out.astype(np.float32)
+
+
 def encode(state: CrowdState, kind: str, n_obstacles: int = 0) -> np.ndarray | dict[str, np.ndarray]:
     """Observations of all B episodes: (B, 9 + 5N) for flat, a dict of (B, ...) arrays for structured.
 
     ``n_obstacles`` (:func:`n_observed_obstacles`) adds that many obstacle rows to a structured observation.
     """
     out = encode_arrays(state.robot_full(), state.humans_observable(), kind)
-    if n_obstacles and kind != FLAT:
+    if n_obstacles and kind == STRUCTURED:
         rows, mask = state.obstacle_entities(n_obstacles)
         out["obstacles"], out["obstacle_mask"] = rows.astype(np.float32), mask.astype(np.float32)
     return out
@@ -112,6 +182,8 @@ def encode_arrays(robot: np.ndarray, humans: np.ndarray, kind: str) -> np.ndarra
     humans = np.asarray(humans, dtype=np.float32)
     if kind == FLAT:
         return np.concatenate([robot, humans.reshape(humans.shape[0], -1)], axis=1)
+    if kind == ROBOT_CENTRIC:
+        return _centric(robot, humans)
     return {"robot": robot, "humans": humans, "mask": np.ones(humans.shape[:2], dtype=np.float32)}
 
 

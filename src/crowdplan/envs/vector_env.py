@@ -141,7 +141,8 @@ class CrowdNavVectorEnv(VectorEnv):
             i = int(np.flatnonzero(ended)[0])
             raise CrowdplanError(f"sub-env {i} has ended; reset it with reset(options={{'reset_mask': mask}}) first")
         index = check_actions(actions, self.actions, b)
-        events, terms, reward, outcome = advance(world, self.actions, self.cfg, index)  # ended slots stay put
+        # ended slots stay put
+        events, terms, reward, outcome = advance(world, self.actions, self.cfg, index, self.observation)
         terminated = events.collision | events.reached_goal
         truncated = events.timeout.copy()
         reward = np.where(ended, 0.0, reward)

@@ -22,7 +22,7 @@ from gymnasium import spaces
 from crowdplan import types as T
 from crowdplan.config import Config
 from crowdplan.envs.actions import ActionSet
-from crowdplan.envs.observation import FLAT, STRUCTURED, encode_arrays, observation_space
+from crowdplan.envs.observation import action_frame, encode_arrays, kind_of_space, observation_space
 from crowdplan.errors import CrowdplanError
 from crowdplan.policies.base import Observation, PolicyOutput
 
@@ -52,7 +52,7 @@ class SB3Policy:
             index = np.minimum((probs.cumsum(axis=1) < u).sum(axis=1), probs.shape[1] - 1)
         index = np.asarray(index, dtype=np.int64).reshape(obs.batch_size)
         r = obs.robot
-        vel = self.actions.env_velocity(index, r[:, T.R_VPREF], r[:, T.R_THETA])
+        vel = self.actions.env_velocity(index, r[:, T.R_VPREF], r[:, T.R_THETA], action_frame(self.kind, r))
         return PolicyOutput(velocities=vel, action_index=index)
 
 
@@ -69,7 +69,7 @@ def load_sb3_policy(path: str, cfg: Config, mode: str = "greedy") -> SB3Policy:
             f"{path!r} is not a loadable {algo.__name__} model ({type(e).__name__}); "
             "give the .zip that model.save() wrote"
         ) from e
-    kind = STRUCTURED if isinstance(model.observation_space, spaces.Dict) else FLAT
+    kind = kind_of_space(model.observation_space)
     expected = observation_space(kind, cfg.sim)
     if _shapes(model.observation_space) != _shapes(expected):
         raise CrowdplanError(
