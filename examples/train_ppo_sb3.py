@@ -110,6 +110,9 @@ def main(argv=None) -> dict:
     )
     callback = None
     if log_dir is not None:
+        from stable_baselines3.common.logger import configure
+
+        model.set_logger(configure(str(log_dir), ["csv"]))  # progress.csv: entropy, value loss, ... per rollout
         callback = _curve_callback(args, log_dir / "curve.jsonl")
     model.learn(total_timesteps=args.timesteps, callback=callback)
     if args.out:

@@ -1,8 +1,11 @@
 """The SGD benchmark's torch networks compute what the numpy ones do (it checks the losses before timing)."""
 
+import json
 import runpy
 import sys
 from pathlib import Path
+
+import pytest
 
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_sgd.py"
 
@@ -31,3 +34,24 @@ def test_bench_training_quick_prints_one_row_per_algorithm_with_crowdnav_beside(
         assert min(il, act, learn) > 0.0 and abs(total - act - learn) < 2e-3
         assert float(r[6]) > 0.0
     assert rows[1][5] == "CADRL 0.78-0.90 s" and rows[2][7].startswith("SARL 43-69 ms")
+
+
+PPO_CURVES = BENCH.parent / "ppo_curves.py"
+
+
+def test_ppo_curves_plots_each_curve_and_refuses_an_empty_file(tmp_path, monkeypatch):
+    curve = tmp_path / "curve.jsonl"
+    rows = [{"timesteps": t, "success_rate": s, "collision_rate": 1 - s} for t, s in ((50_000, 0.1), (100_000, 0.6))]
+    curve.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    out = tmp_path / "curves.png"
+    monkeypatch.setattr(
+        sys, "argv", [str(PPO_CURVES), "--curve", "a", str(curve), "--curve", "b", str(curve), "--out", str(out)]
+    )
+    runpy.run_path(str(PPO_CURVES), run_name="__main__")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    (tmp_path / "empty.jsonl").write_text("")
+    monkeypatch.setattr(
+        sys, "argv", [str(PPO_CURVES), "--curve", "a", str(tmp_path / "empty.jsonl"), "--out", str(out)]
+    )
+    with pytest.raises(SystemExit, match="no curve points"):
+        runpy.run_path(str(PPO_CURVES), run_name="__main__")
