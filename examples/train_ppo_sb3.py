@@ -54,6 +54,11 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--learning-rate", type=float, default=3e-4, help="PPO step size")
     p.add_argument("--eval-episodes", type=int, default=20, help="indexed test cases scored after training")
     p.add_argument("--out", default=None, help="save the trained model here (.zip)")
+    p.add_argument(
+        "--init",
+        default=None,
+        help="continue training this saved PPO zip (same env settings); --timesteps counts its steps too",
+    )
     p.add_argument("--device", default="cpu")
     p.add_argument("--log-dir", default=None, help="write SB3 monitor CSVs, curve.jsonl and summary.json here")
     p.add_argument("--eval-every", type=int, default=100_000, help="with --log-dir: env steps between curve points")
@@ -95,26 +100,21 @@ def main(argv=None) -> dict:
         cfg = venv.envs[0].unwrapped.cfg
     gamma = float(step_discount(cfg.reward, cfg.sim.time_step_s, cfg.sim.robot_v_pref))
     n_steps = max(64, min(args.n_steps, args.timesteps // args.n_envs))  # one rollout at least, even for a tiny budget
-    model = PPO(
-        "MultiInputPolicy" if args.observation == "structured" else "MlpPolicy",
-        venv,
-        n_steps=n_steps,
-        batch_size=args.batch_size,
-        n_epochs=args.n_epochs,
-        ent_coef=args.ent_coef,
-        learning_rate=args.learning_rate,
-        gamma=gamma,
-        seed=args.seed,
-        device=args.device,
-        verbose=0,
-    )
+    hyper = {"n_steps": n_steps, "batch_size": args.batch_size, "n_epochs": args.n_epochs, "gamma": gamma}
+    hyper.update(ent_coef=args.ent_coef, learning_rate=args.learning_rate, seed=args.seed, device=args.device)
+    if args.init:  # a run cut short goes on: its step count carries over
+        model = PPO.load(args.init, env=venv, **hyper)
+    else:
+        model = PPO("MultiInputPolicy" if args.observation == "structured" else "MlpPolicy", venv, verbose=0, **hyper)
     callback = None
     if log_dir is not None:
         from stable_baselines3.common.logger import configure
 
         model.set_logger(configure(str(log_dir), ["csv"]))  # progress.csv: entropy, value loss, ... per rollout
         callback = _curve_callback(args, log_dir / "curve.jsonl")
-    model.learn(total_timesteps=args.timesteps, callback=callback)
+    model.learn(
+        total_timesteps=max(0, args.timesteps - model.num_timesteps), callback=callback, reset_num_timesteps=False
+    )
     if args.out:
         model.save(args.out)
     rates = score(model, args, args.eval_episodes)
@@ -154,6 +154,9 @@ def _curve_callback(args: argparse.Namespace, path: Path):
             super().__init__()
             self.next_at = args.eval_every
             self.start = time.perf_counter()
+
+        def _on_training_start(self) -> None:
+            self.next_at = (self.model.num_timesteps // args.eval_every + 1) * args.eval_every  # after --init too
 
         def _on_step(self) -> bool:
             if self.num_timesteps >= self.next_at:

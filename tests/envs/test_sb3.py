@@ -78,3 +78,23 @@ def test_example_writes_the_learning_curve_with_shaping(tmp_path):
     assert summary["episodes"] == 2 and "reward.shaping=progress" in summary["overrides"]
     assert [p.name for p in (tmp_path / "monitor").iterdir()] == ["vec.monitor.csv"]  # --vec crowdplan: one file
     assert (tmp_path / "latest.zip").is_file()
+
+
+def test_example_continues_a_saved_model_with_its_step_count_and_a_robot_centric_observation(tmp_path):
+    """--init: a run cut short goes on from its zip; --timesteps is the total, and the curve keeps counting."""
+    spec = importlib.util.spec_from_file_location("train_ppo_sb3", EXAMPLE)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    common = ["--n-envs", "2", "--eval-episodes", "1", "--set", "sim.n_humans=2", "--observation", "robot_centric"]
+    common += ["--n-steps", "64", "--batch-size", "64", "--n-epochs", "1", "--ent-coef", "0.01"]
+    first = example.main(common + ["--timesteps", "128", "--out", str(tmp_path / "a.zip")])["model"]
+    assert first.num_timesteps == 128 and first.ent_coef == 0.01
+    log = tmp_path / "log"
+    argv = ["--timesteps", "384", "--init", str(tmp_path / "a.zip"), "--log-dir", str(log), "--eval-every", "128"]
+    second = example.main(common + argv + ["--curve-episodes", "1"])["model"]
+    assert second.num_timesteps == 384
+    import json
+
+    rows = [json.loads(line)["timesteps"] for line in (log / "curve.jsonl").read_text().splitlines()]
+    assert rows == [256, 384]  # the next points after the 128 steps it started from
+    assert (log / "progress.csv").read_text().startswith("time/")  # SB3's own losses per rollout
