@@ -5,13 +5,16 @@
     python examples/train_ppo_sb3.py --timesteps 2000000 --n-envs 16 --out runs/ppo.zip
     crowdplan evaluate --policy sb3:runs/ppo.zip                # score the saved model like any policy
 
-PPO from scratch on the paper's sparse reward learns to stand still; the paper's methods
-start from demonstrations instead (``crowdplan train``). Progress shaping is the documented
-option for learning from scratch; measured, it did not make PPO reach the goal in 1M steps
-(docs/learning-from-scratch.md, which has the curve):
+PPO from scratch on the paper's sparse reward and world-frame observation learns to stand
+still; the paper's methods start from demonstrations instead (``crowdplan train``). What makes
+PPO reach the goal is the robot-centred observation (actions in the goal frame), progress
+shaping and a collision penalty above the shaping a collision collects. Measured: 0.85 success
+on test cases 0-99 after 303k steps, with the curve in docs/learning-from-scratch.md:
 
-    python examples/train_ppo_sb3.py --timesteps 2000000 --n-envs 8 --set reward.shaping=progress \
-        --eval-episodes 500 --log-dir runs/ppo_progress      # monitor CSVs + curve.jsonl + summary.json
+    python examples/train_ppo_sb3.py --timesteps 300000 --n-envs 16 --observation robot_centric \
+        --batch-size 256 --n-steps 512 --set reward.shaping=progress --set reward.collision=-1 \
+        --log-dir runs/ppo --eval-every 50000 --out runs/ppo/model.zip   # curve.jsonl, progress.csv, summary.json
+    python examples/train_ppo_sb3.py --init runs/ppo/model.zip --timesteps 2000000 ...  # go on, same flags
 
 The discount is the paper's, gamma ** (dt * v_pref) per step, so returns are comparable
 with crowdplan's (and the shaping's discount matches PPO's). See docs/learning-from-scratch.md.
