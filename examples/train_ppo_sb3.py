@@ -77,6 +77,8 @@ def main(argv=None) -> dict:
     except ImportError:
         raise SystemExit('this example needs Stable-Baselines3: pip install "stable-baselines3==2.9.2"') from None
     args = parse_args(argv)
+    if args.init and not Path(args.init).is_file():
+        raise SystemExit(f"--init {args.init!r}: no such model zip; give the .zip that --out wrote")
     import torch
 
     torch.set_num_threads(1)  # a 64-unit MLP: extra BLAS threads only contend

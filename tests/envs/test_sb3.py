@@ -98,3 +98,5 @@ def test_example_continues_a_saved_model_with_its_step_count_and_a_robot_centric
     rows = [json.loads(line)["timesteps"] for line in (log / "curve.jsonl").read_text().splitlines()]
     assert rows == [256, 384]  # the next points after the 128 steps it started from
     assert (log / "progress.csv").read_text().startswith("time/")  # SB3's own losses per rollout
+    with pytest.raises(SystemExit, match="no such model zip"):
+        example.main(common + ["--init", str(tmp_path / "missing.zip")])
