@@ -8,8 +8,9 @@
 PPO from scratch on the paper's sparse reward and world-frame observation learns to stand
 still; the paper's methods start from demonstrations instead (``crowdplan train``). What makes
 PPO reach the goal is the robot-centred observation (actions in the goal frame), progress
-shaping and a collision penalty above the shaping a collision collects. Measured: 0.85 success
-on test cases 0-99 after 303k steps, with the curve in docs/learning-from-scratch.md:
+shaping and a collision penalty above the shaping a collision collects. Measured after 303k
+steps: 0.804 success on the 500 test cases, below the 0.9 target; the curve and the trials are
+in docs/learning-from-scratch.md:
 
     python examples/train_ppo_sb3.py --timesteps 300000 --n-envs 16 --observation robot_centric \
         --batch-size 256 --n-steps 512 --set reward.shaping=progress --set reward.collision=-1 \
