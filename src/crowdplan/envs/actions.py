@@ -90,9 +90,9 @@ class ActionSet:
         """
         if self.relative:
             return self.world_velocity(index, v_pref, robot_theta)
-        if np.any(np.asarray(frame) != 0.0):
-            return self.world_velocity(index, v_pref, frame)
-        return self.to_velocity(index, v_pref)
+        if isinstance(frame, float) and frame == 0.0:  # the world frame: no rotation on the hot path
+            return self.to_velocity(index, v_pref)
+        return self.world_velocity(index, v_pref, frame)
 
     def nearest(self, velocities: np.ndarray, v_pref: float | np.ndarray = 1.0) -> np.ndarray:
         """Index of the action closest to each velocity (..., 2): labels for imitating another policy."""
