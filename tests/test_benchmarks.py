@@ -1,5 +1,6 @@
 """The SGD benchmark's torch networks compute what the numpy ones do (it checks the losses before timing)."""
 
+import json
 import runpy
 import sys
 from pathlib import Path
@@ -50,3 +51,24 @@ def test_bench_sweep_times_both_ways_and_compares_their_summaries(tmp_path, caps
     row = [line for line in out.splitlines() if line.startswith("| ") and "workers" not in line][-1].split(" | ")
     serial, ray, ratio = float(row[2]), float(row[3]), float(row[4])
     assert serial > 0 and ray > 0 and abs(ratio - ray / serial) < 0.01 and row[5] == "True |"
+
+
+PPO_CURVES = BENCH.parent / "ppo_curves.py"
+
+
+def test_ppo_curves_plots_each_curve_and_refuses_an_empty_file(tmp_path, monkeypatch):
+    curve = tmp_path / "curve.jsonl"
+    rows = [{"timesteps": t, "success_rate": s, "collision_rate": 1 - s} for t, s in ((50_000, 0.1), (100_000, 0.6))]
+    curve.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    out = tmp_path / "curves.png"
+    monkeypatch.setattr(
+        sys, "argv", [str(PPO_CURVES), "--curve", "a", str(curve), "--curve", "b", str(curve), "--out", str(out)]
+    )
+    runpy.run_path(str(PPO_CURVES), run_name="__main__")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    (tmp_path / "empty.jsonl").write_text("")
+    monkeypatch.setattr(
+        sys, "argv", [str(PPO_CURVES), "--curve", "a", str(tmp_path / "empty.jsonl"), "--out", str(out)]
+    )
+    with pytest.raises(SystemExit, match="no curve points"):
+        runpy.run_path(str(PPO_CURVES), run_name="__main__")

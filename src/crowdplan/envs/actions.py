@@ -82,11 +82,17 @@ class ActionSet:
         """World-frame velocity (B, 2) of action indices whose frame is rotated by ``angle`` (B,)."""
         return rotate_vectors(self.to_velocity(index, v_pref), angle)
 
-    def env_velocity(self, index, v_pref, robot_theta) -> np.ndarray:
-        """World-frame velocity (B, 2) that the env gives action indices (B,): turns from the heading for a unicycle."""
+    def env_velocity(self, index, v_pref, robot_theta, frame: np.ndarray | float = 0.0) -> np.ndarray:
+        """World-frame velocity (B, 2) that the env gives action indices (B,): turns from the heading for a unicycle.
+
+        A holonomic robot's headings are world-frame, or turned by ``frame`` (B,): the goal
+        direction of the robot-centric observation (``observation.action_frame``).
+        """
         if self.relative:
             return self.world_velocity(index, v_pref, robot_theta)
-        return self.to_velocity(index, v_pref)
+        if isinstance(frame, float) and frame == 0.0:  # the world frame: no rotation on the hot path
+            return self.to_velocity(index, v_pref)
+        return self.world_velocity(index, v_pref, frame)
 
     def nearest(self, velocities: np.ndarray, v_pref: float | np.ndarray = 1.0) -> np.ndarray:
         """Index of the action closest to each velocity (..., 2): labels for imitating another policy."""
