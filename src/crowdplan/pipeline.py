@@ -13,7 +13,9 @@ import os
 import sys
 import time
 from dataclasses import replace
+from multiprocessing.context import SpawnProcess
 from pathlib import Path
+from typing import Any
 
 from crowdplan.config import Config, save_config
 from crowdplan.config.legacy import load_stored_config
@@ -62,7 +64,8 @@ class Pipeline:
         self.progress = progress
         # The ablation needs no teacher, so it can train beside DVL on a second core.
         self.parallel = parallel and (os.cpu_count() or 1) >= 2
-        self._side = None
+        self._side: SpawnProcess | None = None  # the ablation's process when it trains alongside DVL
+        self.state: dict[str, Any]  # pipeline.json
         self.folder = open_run(self.out, "reproduce", resume, overwrite)
         try:
             if self.folder.fresh:
@@ -254,7 +257,7 @@ def check_resumable(out: Path, cfg: Config, episodes: int) -> None:
         )
 
 
-def _read_state(out: Path) -> dict:
+def _read_state(out: Path) -> dict[str, Any]:
     """pipeline.json of a run being resumed, or a one-line error."""
     try:
         state = json.loads((out / "pipeline.json").read_text())

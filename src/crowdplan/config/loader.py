@@ -110,7 +110,7 @@ def _build(cls: type, data: dict[str, Any], prefix: str) -> Any:
             hint = removed_key_hint(full)
             raise ConfigError(f"unknown config key {full!r}" + (f": {hint}" if hint else _suggest(key, known)))
         annotation = hints[key]
-        if dataclasses.is_dataclass(annotation):
+        if isinstance(annotation, type) and dataclasses.is_dataclass(annotation):  # a nested section
             if not isinstance(value, dict):
                 raise ConfigError(f"{full}: expected a table of settings, got {_short(value)}")
             kwargs[key] = _build(annotation, value, f"{full}.")

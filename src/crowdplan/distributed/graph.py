@@ -67,7 +67,7 @@ def build_graph(spec: SweepSpec, root: Path) -> list[Node]:
                 trained[stage] = node.id
             shard_ids = []
             for label in spec.policies:
-                stage = POLICY_STAGE[label]
+                trained_by = POLICY_STAGE[label]  # the training stage whose model it loads; None: none
                 name, mode = POLICY_BUILD[label]
                 # a sampling policy draws from one generator across cases: one shard (evaluation/shards.py)
                 ranges = shard_ranges(0, spec.episodes, 1 if mode == "sample" else spec.shards)
@@ -79,14 +79,14 @@ def build_graph(spec: SweepSpec, root: Path) -> list[Node]:
                             "label": label,
                             "policy": name,
                             "mode": mode,
-                            "model": str(run_root / stage) if stage else None,
+                            "model": str(run_root / trained_by) if trained_by else None,
                             "config_toml": base_toml,
                             "phase": spec.phase,
                             "start": start,
                             "count": count,
                             "out": str(run_root / "eval" / "shards" / f"{label}_{start}.json"),
                         },
-                        (trained[stage],) if stage else (),
+                        (trained[trained_by],) if trained_by else (),
                     )
                     nodes.append(node)
                     shard_ids.append(node.id)

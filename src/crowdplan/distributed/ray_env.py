@@ -12,6 +12,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
+from types import ModuleType
 
 from crowdplan.errors import CrowdplanError
 
@@ -22,7 +23,7 @@ class RayMissingError(CrowdplanError):
     """Ray is needed but not installed."""
 
 
-def import_ray():
+def import_ray() -> ModuleType:
     """The ``ray`` module, or a one-line error that names the extra to install."""
     try:
         import ray
@@ -34,7 +35,7 @@ def import_ray():
 
 
 @contextmanager
-def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iterator[object]:
+def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iterator[ModuleType]:
     """Ray connected for the duration: a cluster at ``address``, else a local instance of ``num_cpus`` CPUs.
 
     An instance that is already running in this process (a test fixture, a notebook) is used

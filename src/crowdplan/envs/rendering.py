@@ -6,11 +6,16 @@ not a figure build. Recorded episodes are drawn by :mod:`crowdplan.visualization
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
 from crowdplan.config import SimConfig
 from crowdplan.sim import CrowdState
+
+if TYPE_CHECKING:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 ROBOT_COLOUR = "gold"
 GOAL_COLOUR = "red"
@@ -55,6 +60,7 @@ class CrowdRenderer:
         _, patches = _matplotlib()
         self.mode, self.fps, self._patches = mode, fps, patches
         size = FRAME_PX / _DPI
+        self._agg: FigureCanvasAgg | None = None  # the off-screen canvas of rgb_array mode
         if mode == "human":
             import matplotlib.pyplot as plt
 
@@ -65,7 +71,7 @@ class CrowdRenderer:
             from matplotlib.figure import Figure
 
             self.fig = Figure(figsize=(size, size), dpi=_DPI)
-            FigureCanvasAgg(self.fig)
+            self._agg = FigureCanvasAgg(self.fig)
         self.ax = self.fig.add_axes((0.08, 0.08, 0.88, 0.88))
         self._build(sim_cfg)
 
@@ -84,16 +90,20 @@ class CrowdRenderer:
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         colours = human_colours(cfg.n_humans)
-        self._humans = [ax.add_patch(p.Circle((0, 0), 0.3, fc=c, ec="k", lw=0.8, alpha=0.9)) for c in colours]
+        self._humans = [p.Circle((0, 0), 0.3, fc=c, ec="k", lw=0.8, alpha=0.9) for c in colours]
+        for circle in self._humans:
+            ax.add_patch(circle)
         self._human_goals = ax.scatter(np.zeros(cfg.n_humans), np.zeros(cfg.n_humans), c=colours, marker="x", s=20)
         (self._goal,) = ax.plot([], [], marker="*", ms=16, color=GOAL_COLOUR, ls="none", label="goal")
-        self._robot = ax.add_patch(p.Circle((0, 0), 0.3, fc=ROBOT_COLOUR, ec="k", lw=1.2, zorder=3))
+        self._robot = p.Circle((0, 0), 0.3, fc=ROBOT_COLOUR, ec="k", lw=1.2, zorder=3)
+        ax.add_patch(self._robot)
         (self._heading,) = ax.plot([], [], color="k", lw=1.2, zorder=4)
         self._time = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=11)
         from matplotlib.collections import LineCollection
 
         self._lim = lim
-        self._walls = ax.add_collection(LineCollection([], colors="#444444", linewidths=2.5, zorder=2.5))
+        self._walls = LineCollection([], colors="#444444", linewidths=2.5, zorder=2.5)
+        ax.add_collection(self._walls)
 
     def draw(self, state: CrowdState, slot: int = 0) -> np.ndarray | None:
         """Update the artists to ``state[slot]``; an (H, W, 3) uint8 frame in rgb_array mode, else None."""
@@ -107,7 +117,7 @@ class CrowdRenderer:
         self._human_goals.set_offsets(state.human_goal[slot])
         self._time.set_text(f"t = {float(state.time_s[slot]):.2f} s")
         segs = state.slot_segments(slot)
-        self._walls.set_segments(segs)
+        self._walls.set_segments(list(segs))  # one (2, 2) array per wall
         lim = max(self._lim, float(np.abs(segs).max()) + 0.5 if len(segs) else 0.0)  # keep the walls in view
         self.ax.set_xlim(-lim, lim)
         self.ax.set_ylim(-lim, lim)
@@ -115,8 +125,9 @@ class CrowdRenderer:
             self.fig.canvas.draw_idle()
             self._plt.pause(1.0 / self.fps)
             return None
-        self.fig.canvas.draw()
-        return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+        assert self._agg is not None  # not human mode: the Agg canvas
+        self._agg.draw()
+        return np.asarray(self._agg.buffer_rgba())[..., :3].copy()
 
     def close(self) -> None:
         if self.mode == "human":

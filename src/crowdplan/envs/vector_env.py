@@ -123,7 +123,9 @@ class CrowdNavVectorEnv(VectorEnv):
     def _reset_slots(self, mask: np.ndarray, cases: Sequence[int | None]) -> None:
         for i in np.flatnonzero(mask).tolist():
             case = None if cases[i] is None else check_case(cases[i])
-            self._world.reset(i, draw_episode(self._rngs[i], self.cfg, self.phase, case))
+            rng = self._rngs[i]
+            assert rng is not None, "reset() seeds a sub-env before its first episode"
+            self._world.reset(i, draw_episode(rng, self.cfg, self.phase, case))
             self.cases[i] = case
 
     def _reset_info(self, mask: np.ndarray) -> dict[str, Any]:

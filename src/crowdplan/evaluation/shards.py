@@ -87,9 +87,9 @@ def run_shard(
     """Evaluate cases ``start..start+count-1`` with a freshly built policy."""
     result = evaluate(cfg, spec.build(cfg), count, phase, batch_size=batch_size, start=start)
     rows = [episode_row(r, cfg.reward, cfg.sim.discomfort_dist_m) for r in result.records]
-    return ShardResult(
-        start, rows, result.stats.decision_time_s, result.stats.decisions, result.records if keep_records else None
-    )
+    stats = result.stats
+    assert stats is not None, "evaluate() always returns its decision timing"
+    return ShardResult(start, rows, stats.decision_time_s, stats.decisions, result.records if keep_records else None)
 
 
 def merge_shards(shards: list[ShardResult], phase: str) -> tuple[dict, list[dict], list[EpisodeRecord]]:

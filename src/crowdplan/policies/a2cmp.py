@@ -16,14 +16,14 @@ from crowdplan import types as T
 from crowdplan.envs.actions import ActionSet
 from crowdplan.policies.base import Observation, PolicyOutput, check_crowd_size, nearest_humans
 from crowdplan.policies.features import goal_angle, joint_state, joint_state_row, nearest_first
-from crowdplan.policies.networks import ActorCritic, NumpyForward
+from crowdplan.policies.networks import ActorCriticNet, NumpyForward
 from crowdplan.sim.geometry import rotate_vectors
 
 
 def sample_categorical(probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """One draw per row of (B, K) probabilities, from the passed generator only."""
     cdf = np.cumsum(probs, axis=1)
-    u = rng.random(probs.shape[0])[:, None] * cdf[:, -1:]
+    u = rng.random((probs.shape[0], 1)) * cdf[:, -1:]
     return np.minimum((cdf < u).sum(axis=1), probs.shape[1] - 1)
 
 
@@ -40,7 +40,7 @@ class A2CMPPolicy:
 
     def __init__(
         self,
-        net: ActorCritic,
+        net: ActorCriticNet,
         actions: ActionSet,
         frame: str = "robot_centric",
         mode: str = "greedy",
@@ -59,7 +59,7 @@ class A2CMPPolicy:
         self.frame = frame
         self.mode = mode
         # Attention trunks read any crowd size; Table 1's MLP reads exactly the one it was trained on.
-        self.n_humans = None if net.crowd_size_free else (net.input_dim - T.ROBOT_DIM) // T.HUMAN_DIM
+        self.n_humans = None if net.input_dim is None else (net.input_dim - T.ROBOT_DIM) // T.HUMAN_DIM
         self._frozen_fn: NumpyForward | None = None  # numpy forward of a frozen network
         self._last_attention: np.ndarray | None = None
         self.crowd = crowd  # "nearest": a fixed-input network reads the nearest n_humans of a larger crowd
@@ -85,9 +85,8 @@ class A2CMPPolicy:
         if self._frozen_fn is not None:
             logits, value, self._last_attention = self._frozen_fn(x)
             return _softmax(logits), value.astype(np.float64)
-        x = torch.from_numpy(x)
         with torch.inference_mode():
-            logits, value = self.net(x)
+            logits, value = self.net(torch.from_numpy(x))
             probs = torch.softmax(logits.double(), dim=-1).numpy()
         return probs, value.numpy().astype(np.float64)
 
@@ -126,7 +125,10 @@ class A2CMPPolicy:
         """Velocities of the policy's action frame (..., 2) in the world frame (``angle``: the frame, if known)."""
         if self.frame == "world" and not self.actions.relative:
             return vel
-        return rotate_vectors(vel, self.frame_angle(robot) if angle is None else angle)
+        if angle is None:
+            assert robot is not None, "to_world needs the robot states or the frame angle"
+            angle = self.frame_angle(robot)
+        return rotate_vectors(vel, angle)
 
     def labels(self, vel_world: np.ndarray, robot: np.ndarray) -> np.ndarray:
         """The policy's action labels nearest to world-frame velocities (imitation targets)."""

@@ -17,6 +17,8 @@ from crowdplan import types as T
 from crowdplan.config import RewardConfig, SimConfig
 from crowdplan.envs.actions import ActionSet
 from crowdplan.envs.rewards import goal_distance, reward_terms, step_discount, total_reward
+from crowdplan.errors import CrowdplanError
+from crowdplan.policies.attention_value import AttentionValue
 from crowdplan.policies.base import Observation, PolicyOutput, ValueNet, check_crowd_size
 from crowdplan.policies.features import (
     HUMAN_FEATURES,
@@ -164,7 +166,7 @@ class DVLPolicy:
         Candidates that end the episode (collision or goal) are not bootstrapped:
         their value is the terminal reward alone (CrowdNav adds V(s') there too).
         """
-        if not self.crowd_size_free:
+        if self.n_humans is not None:  # a fixed-input network
             check_crowd_size(obs, self.n_humans, "DVL", nearest=self.crowd == "nearest")
         dt = obs.time_step_s
         nxt, nxt_h, dmin, reached = lookahead(obs.robot, obs.humans, self.unit_velocities(obs.robot), dt)
@@ -202,9 +204,13 @@ class DVLPolicy:
 
     def attention(self, obs: Observation) -> np.ndarray:
         """SARL's attention weights (B, N) over the current state's humans, in the observation's order."""
-        self.value_net(value_features(obs.robot, obs.humans, self.heading).astype(np.float32))
+        net = self.value_net
+        if not isinstance(net, AttentionValue):
+            raise CrowdplanError(f"attention weights need SARL's value network, not dvl.value_net={net!r}")
+        net(value_features(obs.robot, obs.humans, self.heading).astype(np.float32))
+        assert net.last_attention is not None  # set by the forward pass just made
         out = np.empty(obs.humans.shape[:2])
-        alpha = self.value_net.last_attention.astype(np.float64)
+        alpha = net.last_attention.astype(np.float64)
         np.put_along_axis(out, nearest_first(obs.robot, obs.humans), alpha, axis=1)  # features are nearest first
         return out
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -22,12 +23,9 @@ def build_value_net(dc: DVLConfig, input_dim: int, rng: np.random.Generator, arc
     if dc.value_net == "attention":
         from crowdplan.policies.attention_value import AttentionValue
 
-        arch = architecture or {}
-        return AttentionValue(
-            rng,
-            **{k: tuple(v) for k, v in arch.items()},
-            **({} if "value_sizes" in arch else {"value_sizes": tuple(dc.hidden_sizes)}),
-        )
+        sizes: dict[str, Any] = {"value_sizes": tuple(dc.hidden_sizes)}
+        sizes.update({k: tuple(v) for k, v in (architecture or {}).items()})  # a checkpoint's sizes win
+        return AttentionValue(rng, **sizes)
     if dc.ensemble > 1:  # SARL's attention value above is always one network
         from crowdplan.policies.ensemble_value import EnsembleMLP
 

@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
 import torch
 from torch import nn
 
+if TYPE_CHECKING:
+    from crowdplan.policies.attention import AttentionActorCritic
+
 NumpyForward = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray | None]]
+ActorCriticNet: TypeAlias = "ActorCritic | AttentionActorCritic"  # A2CMP's two trunks: Table 1's MLP or attention
 
 
 def numpy_linear(layer: nn.Linear) -> tuple[np.ndarray, np.ndarray]:
@@ -37,6 +42,10 @@ class ActorCritic(nn.Module):
         self.n_actions = n_actions
         self.hidden_sizes = (h1, h2)
 
+    def architecture(self) -> None:
+        """Nothing beyond ``input_dim`` and ``hidden_sizes`` rebuilds it (the attention trunk returns its sizes)."""
+        return None
+
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         z = torch.relu(self.linear2(torch.relu(self.linear1(x))))
         return self.actor(z), self.critic(z).squeeze(-1)
@@ -59,7 +68,7 @@ class ActorCritic(nn.Module):
 
 def build_network(
     encoder: str, input_dim: int, n_actions: int, hidden_sizes: tuple[int, int], architecture: dict | None = None
-) -> nn.Module:
+) -> ActorCriticNet:
     """Table 1's MLP (``"mlp"``) or the attention trunk (``"attention"``, any crowd size)."""
     if encoder == "attention":
         from crowdplan.policies.attention import AttentionActorCritic

@@ -87,7 +87,7 @@ def load_sb3_policy(path: str, cfg: Config, mode: str = "greedy") -> SB3Policy:
 
 def _shapes(space: spaces.Space) -> Any:
     if isinstance(space, spaces.Dict):
-        return {k: tuple(v.shape) for k, v in space.spaces.items()}
+        return {k: _shapes(v) for k, v in space.spaces.items()}
     return tuple(space.shape) if space.shape is not None else str(space)
 
 

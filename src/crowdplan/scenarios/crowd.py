@@ -119,12 +119,15 @@ def sample_world_episode(rng: np.random.Generator, sim: SimConfig, world: WorldC
     obstacles = _obstacles(rng, sim, world, robot_pos, robot_goal)
     n = sim.n_humans
     if world.human_radius_range:
-        radius = rng.uniform(*world.human_radius_range, size=n)
+        low, high = world.human_radius_range  # validated: [low, high]
+        radius = rng.uniform(low, high, size=n)
     else:
         radius = np.full(n, rng.uniform(0.3, 0.5) if sim.randomize_human_radius else sim.human_radius_m)
-    v_pref = (
-        rng.uniform(*world.human_v_pref_range, size=n) if world.human_v_pref_range else np.full(n, sim.human_v_pref)
-    )
+    if world.human_v_pref_range:
+        low, high = world.human_v_pref_range
+        v_pref = rng.uniform(low, high, size=n)
+    else:
+        v_pref = np.full(n, sim.human_v_pref)
     model = model_of_each(world, sim, n)
     group = _groups(model, world.group_size)
     for i in range(n):
@@ -135,7 +138,9 @@ def sample_world_episode(rng: np.random.Generator, sim: SimConfig, world: WorldC
         starts, goals, routes, tracks = _place(
             rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, group, pool
         )
-        standing = [box(*starts[i], 2 * radius[i], 2 * radius[i]) for i in np.flatnonzero(model == _STANDING)]
+        standing = [
+            box(starts[i][0], starts[i][1], 2 * radius[i], 2 * radius[i]) for i in np.flatnonzero(model == _STANDING)
+        ]
         if not standing or _robot_passes(obstacles, standing, sim.robot_radius_m, robot_pos, robot_goal):
             break
     else:

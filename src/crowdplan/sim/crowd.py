@@ -92,6 +92,8 @@ class MixedHumans:
 
     def _slot_velocities(self, b: int, s: CrowdState) -> np.ndarray:
         data, dt, n = self._slots[b], self._dt, self._n
+        if data is None:
+            raise RuntimeError(f"MixedHumans slot {b} was stepped before its reset")
         pos, vel, radius, v_pref = s.human_pos[b], s.human_vel[b], s.human_radius[b], s.human_v_pref[b]
         target, final = self._targets(data, pos, radius)
         # Toward the goal: CrowdNav's slowing preference; toward an intermediate waypoint: full speed.

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from itertools import chain
+from typing import Any
 
 import numpy as np
 import pyrvo
@@ -35,7 +37,7 @@ class OrcaHumans:
         self._n = sim_cfg.n_humans
         self._visible = sim_cfg.robot_visible
         self._sims: list[pyrvo.RVOSimulator | None] = [None] * batch_size
-        self._calls: list[tuple | None] = [None] * batch_size  # bound RVO2 methods of each slot's simulator
+        self._calls: list[tuple[Callable[..., Any], ...]] = [()] * batch_size  # each slot's bound RVO2 methods
         self._robot_index = sim_cfg.n_humans  # the robot is added after the humans
 
     def reset(self, slot: int, state: CrowdState) -> None:

@@ -174,8 +174,8 @@ def optimizer_from_tensors(opt: torch.optim.Optimizer, prefix: str, tensors: dic
     opt.load_state_dict({"state": state, "param_groups": plain["param_groups"]})
 
 
-def rng_to_json(rng: np.random.Generator) -> dict:
-    return rng.bit_generator.state
+def rng_to_json(rng: np.random.Generator) -> dict[str, Any]:
+    return dict(rng.bit_generator.state)
 
 
 def rng_from_json(state: dict) -> np.random.Generator:

@@ -63,7 +63,7 @@ def demonstration_arrays(
         if action_values is not None:
             q = action_values(Observation(r.robot[:-1], r.humans[:-1], r.time_step_s))
             regrets.append(q.max(axis=1, keepdims=True) - q)
-    out = {
+    out: dict[str, np.ndarray] = {
         "state": np.concatenate(states).astype(np.float32),
         "action": np.concatenate(actions).astype(np.int64),
         "value": np.concatenate(values).astype(np.float32),

@@ -50,6 +50,7 @@ def copy_warm_start(src: A2CMPPolicy, learner: nn.Module, behaviour: nn.Module, 
         ) from None
     behaviour.load_state_dict(learner.state_dict())
     meta = src.checkpoint_meta
+    assert meta is not None, "warm_start_source loads the start from its checkpoint"
     return {
         "warm_start": str(init_from),
         "source_episode": meta.get("episode"),

@@ -134,7 +134,7 @@ def draw_obstacles(ax, record: EpisodeRecord) -> None:
     from matplotlib.collections import LineCollection
 
     if len(record.obstacle_segments):
-        ax.add_collection(LineCollection(record.obstacle_segments, colors="#444444", linewidths=2.5, zorder=2.5))
+        ax.add_collection(LineCollection(list(record.obstacle_segments), colors="#444444", linewidths=2.5, zorder=2.5))
 
 
 def style_world_axes(ax, bounds: tuple[float, float, float, float], title: str | None = None) -> None:

@@ -228,7 +228,7 @@ def training_curves_figure(
     fig.subplots_adjust(left=0.1, right=0.97, bottom=0.07, top=0.95, hspace=0.35)
     summaries = []
     averages = [moving_average(run.reward, window) for run in runs]
-    level = shared_level([ma[-1] for ma in averages], [ma[0] for ma in averages]) if averages else None
+    level = shared_level([ma[-1] for ma in averages], [ma[0] for ma in averages]) if averages else 0.0  # 0: no runs
     for k, run in enumerate(runs):
         color = colors[k]
         ma = averages[k]
