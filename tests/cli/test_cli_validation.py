@@ -52,6 +52,15 @@ def test_bad_arguments_give_one_line(argv, fragment, capsys):
     assert_one_line_error(argv, capsys, fragment)
 
 
+@pytest.mark.parametrize("algo", ["dvl", "a2cmp"])
+def test_training_with_no_demonstrations_stops_before_making_the_run_folder(algo, tmp_path, capsys):
+    out = tmp_path / "run"
+    err = assert_one_line_error(
+        ["train", algo, "--out", str(out), "--set", f"{algo}.il_episodes=0"], capsys, "at least 1"
+    )
+    assert f"{algo}.il_episodes: " in err and not out.exists()
+
+
 def test_render_out_with_an_unknown_extension_lists_the_supported_ones(capsys):
     assert_one_line_error(["render", "--out", "x.xyz"], capsys, "'.xyz'; use one of .png, .pdf, .svg")
     assert_one_line_error(["render", "--animate", "x.avi"], capsys, "use one of .gif, .mp4")

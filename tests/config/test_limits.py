@@ -87,6 +87,17 @@ def test_sections_built_in_python_are_checked_too():
         Config(dvl=DVLConfig(il_lr=math.inf))
 
 
+def test_imitation_without_demonstrations_is_a_config_error_that_names_the_fix():
+    """DVL has no run without imitation (Algorithm 1 line 1); A2CMP's is a2cmp.imitation=false, not 0 episodes."""
+    dvl = one_line(["dvl.il_episodes=0"])
+    assert dvl.startswith("dvl.il_episodes: ") and "give at least 1" in dvl and "a2cmp.imitation=false" in dvl
+    a2 = one_line(["a2cmp.il_episodes=0"])
+    assert a2.startswith("a2cmp.il_episodes: ") and "set a2cmp.imitation=false" in a2
+    assert load_config(None, ["a2cmp.il_episodes=0", "a2cmp.imitation=false"]).a2cmp.il_episodes == 0
+    with pytest.raises(ConfigValueError, match="dvl.il_episodes: DVL first learns V"):
+        Config(dvl=DVLConfig(il_episodes=0))  # built in Python: the same check, before any trainer runs
+
+
 @pytest.mark.parametrize(
     ("payload", "fragment"),
     [

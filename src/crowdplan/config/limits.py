@@ -165,7 +165,14 @@ def check_sim(sim: Any) -> None:
 def check_relations(cfg: Any) -> None:
     """Settings that are each in range but cannot run together; called once the whole config exists."""
     if cfg.dvl.il_episodes < 1:
-        _fail("dvl.il_episodes", "DVL first learns V from ORCA demonstrations (Algorithm 1); give at least 1")
+        _fail(
+            "dvl.il_episodes",
+            "DVL first learns V from ORCA demonstrations (Algorithm 1 line 1) and has no run without them; "
+            "give at least 1 (A2CMP's ablation is a2cmp.imitation=false)",
+        )
     a2 = cfg.a2cmp
     if a2.imitation and not a2.init_from and a2.il_episodes < 1:
-        _fail("a2cmp.il_episodes", "imitation needs at least 1 demonstration; or set a2cmp.imitation=false")
+        _fail(
+            "a2cmp.il_episodes",
+            "imitation needs at least 1 demonstration; give at least 1, or set a2cmp.imitation=false to skip it",
+        )

@@ -1,20 +1,28 @@
 """A2CMP, Algorithm 3 with the parameters of Table 2.
 
-Phases: demonstrations by a trained DVL -> imitation (actor: cross-entropy on
-DVL's action labels; critic: discounted returns) -> RL. Each RL episode is
-acted by the behaviour network theta (sampling from pi); its qualified
-transitions enter the replay memory E as <s, a, V(s)> with
-V(s) = r + gamma^(dt v_pref) V'(s'; theta'_v) (Eq. 19 read at the next state,
-0 after a terminal state), computed with the learner critic when stored. After
-each episode N minibatches of L are drawn; A = V(s) - V'(s) (Eq. 21); the
-learner minimises L_pi + lambda L_v (Eq. 26); theta <- theta' every K episodes.
-With ``a2cmp.imitation = false`` the IL phase is skipped (the paper's ablation).
+theta (``behaviour``) acts; theta' (``learner``) learns. Where each line of
+Algorithm 3 runs (the episode loop, lines 5 and 28, is
+:meth:`TrainingLoop.reinforcement_learning`):
+
+- lines 1-3, :meth:`A2CMPTrainer.imitation`: demonstrations D by a trained DVL;
+  actor and critic imitate them (cross-entropy on DVL's action labels,
+  regression on discounted returns); theta <- theta'. Line 4's memory E starts
+  empty. ``a2cmp.imitation = false`` skips the phase (the paper's ablation).
+- lines 6-11, :meth:`A2CMPTrainer.act`: one episode of theta sampling from pi.
+- lines 12-13, :meth:`A2CMPTrainer.store`: if the episode qualified, each step
+  into E as <s, a, V(s)>, V(s) = r + gamma^(dt v_pref) V'(s'; theta'_v) (Eq. 19
+  read at the next state, 0 after a terminal state).
+- lines 16-26, :meth:`A2CMPTrainer.optimise`: N minibatches of L;
+  A = V(s) - V'(s) (Eq. 21); theta' minimises L_pi + lambda L_v (Eq. 26).
+- line 27, :meth:`A2CMPTrainer.sync`: theta <- theta' every K episodes.
 """
 
 from __future__ import annotations
 
 import copy
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -26,8 +34,8 @@ from crowdplan.errors import CrowdplanError
 from crowdplan.policies.a2cmp import A2CMPPolicy
 from crowdplan.policies.base import ActionValuePolicy, Policy
 from crowdplan.policies.features import joint_state
-from crowdplan.policies.networks import build_network
-from crowdplan.rollout import Case, run_episodes
+from crowdplan.policies.networks import ActorCriticNet, build_network
+from crowdplan.rollout import Case, EpisodeRecord, run_episodes
 from crowdplan.training import checkpoint as ckpt
 from crowdplan.training.common import (
     episode_metrics,
@@ -76,6 +84,7 @@ class A2CMPTrainer(TrainingLoop):
         d = joint_state_dim(cfg.sim.n_humans)
         self.learner = build_network(self.ac.encoder, d, self.actions.n, self.ac.hidden_sizes)  # theta', theta'_v
         self.behaviour = copy.deepcopy(self.learner)  # theta, theta_v
+        self.optimizer: torch.optim.Optimizer
         if self.ac.rl_optimizer == "sgd":
             self.optimizer = torch.optim.SGD(self.learner.parameters(), lr=self.ac.lr, momentum=0.9)
         else:
@@ -106,7 +115,7 @@ class A2CMPTrainer(TrainingLoop):
     def _encode(self, robot, humans):
         return joint_state(robot, humans, self.ac.frame)
 
-    def policy(self, mode: str = "greedy", net: torch.nn.Module | None = None) -> A2CMPPolicy:
+    def policy(self, mode: str = "greedy", net: ActorCriticNet | None = None) -> A2CMPPolicy:
         return A2CMPPolicy(net or self.learner, self.actions, self.ac.frame, mode=mode)
 
     def teacher_view(self) -> Policy:
@@ -116,31 +125,29 @@ class A2CMPTrainer(TrainingLoop):
         so every demonstrated action is exactly one of the actor's labels and the teacher's
         action values score those labels.
         """
-        frame = "goal" if self.ac.frame == "robot_centric" else "world"
-        valued = isinstance(self.teacher, ActionValuePolicy)
-        view = self.teacher.in_frame(frame) if valued else self.teacher
-        if self.ac.il_regret_coef > 0 and not valued:
-            from crowdplan.errors import CrowdplanError
-
+        teacher = self.teacher
+        assert teacher is not None, "checked when the trainer was built"
+        if isinstance(teacher, ActionValuePolicy):
+            return teacher.in_frame("goal" if self.ac.frame == "robot_centric" else "world")
+        if self.ac.il_regret_coef > 0:
             raise CrowdplanError(
                 f"a2cmp.il_regret_coef={self.ac.il_regret_coef} needs a teacher with action values (a DVL); "
                 "pass a DVL teacher or set a2cmp.il_regret_coef=0"
             )
-        return view
+        return teacher
 
     # -- phases ------------------------------------------------------------------------------
     def imitation(self) -> None:
-        """Algorithm 3 lines 1-3."""
+        """Algorithm 3 lines 1-3: collect D (line 1); imitate it (line 2); theta <- theta' (line 3)."""
         cfg, teacher = self.cfg, self.teacher_view()
         bar = progress_bar(self.ac.il_episodes, 0, "a2cmp demonstrations (DVL)", self.progress)
         recs = collect_demonstrations(
             cfg, teacher, self.ac.il_episodes, stream_seed(cfg.seed, "dvl_demos"), self.rng, bar=bar
         )
         bar.close()
-        if not recs:
-            raise CrowdplanError("A2CMP imitation got no demonstration; set a2cmp.il_episodes to at least 1")
         # Labels come from the teacher's velocities, expressed in the actor's action frame.
-        q = teacher.action_values if self.ac.il_regret_coef > 0 else None
+        regret = self.ac.il_regret_coef > 0  # teacher_view() made sure the teacher has action values then
+        q = teacher.action_values if regret and isinstance(teacher, ActionValuePolicy) else None
         data = demonstration_arrays(recs, self._encode, cfg, label=self.policy().labels, action_values=q)
         hist = imitate_actor_critic(
             self.learner,
@@ -164,8 +171,15 @@ class A2CMPTrainer(TrainingLoop):
         self.stage = "rl"
         self._save("last")
 
-    def store(self, rec) -> None:
-        """Eq. 19 targets with the learner critic at storage time; only qualified episodes (line 13)."""
+    def act(self) -> EpisodeRecord:
+        """Algorithm 3 lines 6-11: one training episode of theta sampling its actions from pi."""
+        acting = self.policy("sample", self.behaviour)
+        return run_episodes(self.cfg, acting, [Case("train", self.episode, self.stream)], self.rng)[0]
+
+    def store(self, rec: EpisodeRecord) -> None:
+        """Algorithm 3 lines 12-13: only a qualified episode enters E, with Eq. 19 targets from theta'_v now."""
+        if not qualified(rec):
+            return
         tr = transitions(rec, self._encode, self.cfg)
         with torch.no_grad():
             _, v_next = self.learner(torch.from_numpy(tr["next_state"]))
@@ -220,19 +234,18 @@ class A2CMPTrainer(TrainingLoop):
             out = {f"losses/{k}": float(v.item()) for k, v in losses.items()}
         return out
 
-    def rl_episodes(self):
-        """Algorithm 3 lines 6-26: one episode by the behaviour network, then N minibatches."""
-        acting = self.policy("sample", self.behaviour)
-        rec = run_episodes(self.cfg, acting, [Case("train", self.episode, self.stream)], self.rng)[0]
-        if qualified(rec):
-            self.store(rec)
+    def rl_episodes(self) -> Iterator[dict]:
+        """Algorithm 3 lines 6-26, one episode: act (lines 6-11), store (lines 12-13), learn (lines 16-26)."""
+        rec = self.act()
+        self.store(rec)
         losses = self.optimise()
         self.episode += 1
         yield episode_metrics(rec, self.episode, self.cfg, **losses)
 
     def sync(self) -> None:
+        """Algorithm 3 line 27, every ``a2cmp.sync_every_episodes`` episodes: theta <- theta'."""
         if self.episode % self.ac.sync_every_episodes == 0:
-            self.behaviour.load_state_dict(self.learner.state_dict())  # line 27
+            self.behaviour.load_state_dict(self.learner.state_dict())
 
     def greedy_policy(self) -> A2CMPPolicy:
         return self.policy("greedy")
@@ -240,12 +253,12 @@ class A2CMPTrainer(TrainingLoop):
     # -- checkpoints -------------------------------------------------------------------------
     def _save(self, which: str) -> None:
         tensors = ckpt.prefixed("model.", self.learner.state_dict())
-        meta = {
+        meta: dict[str, Any] = {
             "kind": "a2cmp",
             "input_dim": self.learner.input_dim,
             "hidden_sizes": list(self.learner.hidden_sizes),
             "encoder": self.ac.encoder,
-            "architecture": self.learner.architecture() if self.ac.encoder == "attention" else None,
+            "architecture": self.learner.architecture(),  # None for Table 1's MLP
             "config_toml": to_toml(self.cfg),
             "episode": self.episode,
             "stage": self.stage,

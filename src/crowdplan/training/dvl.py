@@ -1,15 +1,22 @@
 """Deep V-learning, Algorithm 1, with CrowdNav's CADRL schedule.
 
-Phases: ORCA demonstrations -> imitation (value regression on discounted
-returns) -> RL episodes with epsilon-greedy lookahead, TD targets from a target
-network computed when a minibatch is sampled (Algorithm 1 line 10), several
-minibatches per episode, target sync every K episodes, validation and
-checkpoints. Only episodes that end at the goal or in a collision are stored,
-as in CrowdNav.
+Where each line of Algorithm 1 runs (the episode loop itself, lines 4 and 14,
+is :meth:`TrainingLoop.reinforcement_learning`):
+
+- lines 1-3, :meth:`DVLTrainer.imitation`: V regressed on the discounted returns
+  of ORCA demonstrations D; V_target <- V; E <- D.
+- lines 5-7, :meth:`DVLTrainer.act`: one episode of epsilon-greedy lookahead.
+- line 8, :meth:`DVLTrainer.store`: the episode's transitions into E, only when it
+  ends at the goal or in a collision (as in CrowdNav).
+- lines 9-11, :meth:`DVLTrainer.optimise`: several minibatches per episode (after
+  it, not every step: CrowdNav's schedule), each with TD targets from V_target.
+- line 13, :meth:`DVLTrainer.sync`: V_target <- V every K episodes (CrowdNav's
+  schedule; the paper's line 13 says every episode).
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -18,13 +25,12 @@ import torch
 from crowdplan.config import Config
 from crowdplan.config.loader import to_toml
 from crowdplan.envs.actions import ActionSet
-from crowdplan.errors import CrowdplanError
 from crowdplan.policies.dvl import DVLPolicy
 from crowdplan.policies.exploration import EpsilonGreedy
 from crowdplan.policies.features import mirror_features, value_features, value_input_dim
 from crowdplan.policies.loading import build_value_net
 from crowdplan.policies.orca import OrcaPolicy
-from crowdplan.rollout import Case, run_episodes
+from crowdplan.rollout import Case, EpisodeRecord, run_episodes
 from crowdplan.training import checkpoint as ckpt
 from crowdplan.training.common import (
     episode_metrics,
@@ -34,7 +40,7 @@ from crowdplan.training.common import (
     stream_seed,
     transitions,
 )
-from crowdplan.training.imitation import collect_demonstrations, imitate_value
+from crowdplan.training.imitation import collect_demonstrations, demonstration_arrays, imitate_value, only_timeouts
 from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import td_targets
 from crowdplan.training.memory import ReplayMemory
@@ -77,7 +83,7 @@ class DVLTrainer(TrainingLoop):
         )
         self.rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 11]))
         self.stage, self.episode, self.best = "il", 0, None
-        self.il_summary: dict | None = None
+        self.il_summary = None
         self.elapsed_s = 0.0
         self.note_missing_checkpoint(resume)
         if resume and (self.run_dir / "checkpoints" / "last.safetensors").is_file():
@@ -103,20 +109,9 @@ class DVLTrainer(TrainingLoop):
 
     # -- phases ------------------------------------------------------------------------------
     def imitation(self) -> None:
-        """Algorithm 1 line 1 and 3: V from ORCA demonstrations; E <- D."""
+        """Algorithm 1 lines 1-3: V from demonstrations D (line 1); E <- D (line 3); V_target <- V (line 2)."""
         cfg = self.cfg
-        demo_orca = OrcaPolicy(
-            type(cfg.orca)(**{**cfg.orca.__dict__, "robot_safety_space_m": self.dc.il_safety_space_m})
-        )
-        bar = progress_bar(self.dc.il_episodes, 0, "dvl demonstrations (ORCA)", self.progress)
-        recs = collect_demonstrations(
-            cfg, demo_orca, self.dc.il_episodes, stream_seed(cfg.seed, "orca_demos"), self.rng, bar=bar
-        )
-        bar.close()
-        if not recs:
-            raise CrowdplanError("DVL imitation got no demonstration; set dvl.il_episodes to at least 1")
-        from crowdplan.training.imitation import demonstration_arrays, only_timeouts
-
+        recs = self.demonstrations()
         data = demonstration_arrays(recs, self._encode, cfg)
         losses = imitate_value(
             self.model, data, self.dc.il_epochs, self.dc.il_lr, self.dc.momentum, self.dc.batch_size, self.rng
@@ -133,6 +128,32 @@ class DVLTrainer(TrainingLoop):
         }
         self.stage = "rl"
         self._save("last")
+
+    def demonstrations(self) -> list[EpisodeRecord]:
+        """D: the qualified episodes of ORCA with a wider safety space (``dvl.il_safety_space_m``)."""
+        cfg = self.cfg
+        demo_orca = OrcaPolicy(
+            type(cfg.orca)(**{**cfg.orca.__dict__, "robot_safety_space_m": self.dc.il_safety_space_m})
+        )
+        bar = progress_bar(self.dc.il_episodes, 0, "dvl demonstrations (ORCA)", self.progress)
+        recs = collect_demonstrations(
+            cfg, demo_orca, self.dc.il_episodes, stream_seed(cfg.seed, "orca_demos"), self.rng, bar=bar
+        )
+        bar.close()
+        return recs  # not empty: the config asks for at least 1 (config/limits.py)
+
+    def act(self, epsilon: float) -> EpisodeRecord:
+        """Algorithm 1 lines 5-7: one training episode, each step the lookahead's argmax or, with
+        probability ``epsilon``, a random action."""
+        explorer = EpsilonGreedy(self.policy(), self.actions, epsilon)
+        case = Case("train", self.episode, stream_seed(self.cfg.seed, "dvl_rl"))
+        (rec,) = run_episodes(self.cfg, explorer, [case], self.rng)
+        return rec
+
+    def store(self, rec: EpisodeRecord) -> None:
+        """Algorithm 1 line 8: every step into E, exploratory ones too, if the episode qualified."""
+        if qualified(rec):
+            self._push(**transitions(rec, self._encode, self.cfg))
 
     def optimise(self, n_batches: int) -> float:
         """Minibatch TD regression toward r + gamma V_target(s') (Algorithm 1 lines 9-11)."""
@@ -169,15 +190,15 @@ class DVLTrainer(TrainingLoop):
         if self.next_values is None:
             k = self.model.members
             self.next_values = np.zeros((k, self.memory.capacity), dtype=np.float32)
-            self._fill_next_values(np.arange(len(self.memory)))
+            self._fill_next_values(self.next_values, np.arange(len(self.memory)))
         return self.next_values[np.arange(slots.shape[0])[:, None], slots]
 
-    def _fill_next_values(self, slots: np.ndarray, chunk: int = 4096) -> None:
+    def _fill_next_values(self, into: np.ndarray, slots: np.ndarray, chunk: int = 4096) -> None:
         value = self.target.member_values
         for i in range(0, len(slots), chunk):
             part = slots[i : i + chunk]
             v = self._target_values(self.memory.take(part, ("next_state",))["next_state"], value)
-            self.next_values[:, part] = v.reshape(-1, len(part))
+            into[:, part] = v.reshape(-1, len(part))
 
     def _target_values(self, next_state: np.ndarray, value) -> np.ndarray:
         """V'(s') of a minibatch, mirror-averaged when acting is (``dvl.mirror = "train"``)."""
@@ -189,24 +210,22 @@ class DVLTrainer(TrainingLoop):
         """E <- E + rows, keeping the V_target(s') cache current."""
         slots = self.memory.push(**rows)
         if self.next_values is not None:
-            self._fill_next_values(slots)
+            self._fill_next_values(self.next_values, slots)
 
-    def rl_episodes(self):
-        """Algorithm 1 lines 5-12: one epsilon-greedy episode, stored if qualified, then the minibatches."""
-        dc, cfg = self.dc, self.cfg
+    def rl_episodes(self) -> Iterator[dict]:
+        """Algorithm 1 lines 5-12, one episode: act (lines 5-7), store (line 8), learn (lines 9-11)."""
+        dc = self.dc
         eps = epsilon_at(self.episode, dc.epsilon_start, dc.epsilon_end, dc.epsilon_decay_episodes)
-        explorer = EpsilonGreedy(self.policy(), self.actions, eps)
-        case = Case("train", self.episode, stream_seed(cfg.seed, "dvl_rl"))
-        (rec,) = run_episodes(cfg, explorer, [case], self.rng)
-        if qualified(rec):  # every step, exploratory ones too, with its observed target (Algorithm 1)
-            self._push(**transitions(rec, self._encode, cfg))
+        rec = self.act(eps)
+        self.store(rec)
         loss = self.optimise(dc.batches_per_episode)
         self.episode += 1
-        yield episode_metrics(rec, self.episode, cfg, **{"train/epsilon": eps, "losses/value": loss})
+        yield episode_metrics(rec, self.episode, self.cfg, **{"train/epsilon": eps, "losses/value": loss})
 
     def sync(self) -> None:
+        """Algorithm 1 line 13, every ``dvl.target_update_episodes`` episodes: V_target <- V."""
         if self.episode % self.dc.target_update_episodes == 0:
-            self.target.copy_from(self.model)  # line 13
+            self.target.copy_from(self.model)
             self.next_values = None
 
     def greedy_policy(self) -> DVLPolicy:

@@ -1,9 +1,12 @@
-"""The run loop both trainers share: imitation, RL episodes, validation, checkpoints, metrics.
+"""The run both trainers share, phase by phase: imitation, the RL episode loop, the trained network.
 
-A trainer supplies what differs — its imitation phase, how one RL step of
-episodes is collected and learned from, its periodic network sync, its
-greedy policy and its checkpoint contents — and this class runs the rest
-the same way for both.
+Algorithm 1 (DVL) and Algorithm 3 (A2CMP) have the same shape: learn from
+demonstrations, then for M episodes act, store the episode, update the network
+and, every K episodes, the target; finally return the network. This class runs
+that shape; a trainer supplies each step (its docstrings cite the algorithm's
+lines). What neither algorithm writes, crowdplan adds here the same way for
+both: greedy validation (the best model is kept), resumable checkpoints and
+metrics logs.
 """
 
 from __future__ import annotations
@@ -13,6 +16,8 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+from crowdplan.config import A2CMPConfig, Config, DVLConfig
+from crowdplan.policies.base import Policy
 from crowdplan.training.common import better, progress_bar, validate
 from crowdplan.training.logs import MetricsWriter
 from crowdplan.training.runs import RunFolder, prepare_run_dir
@@ -21,14 +26,20 @@ from crowdplan.training.runs import RunFolder, prepare_run_dir
 class TrainingLoop:
     """Base of :class:`~crowdplan.training.dvl.DVLTrainer` and :class:`~crowdplan.training.a2cmp.A2CMPTrainer`.
 
-    Subclasses set ``self.cfg``, ``self.run_dir``, ``self.progress``, ``self.stage``
-    (``il``/``rl``/``done``), ``self.episode``, ``self.best`` and ``self.elapsed_s``, and
-    a ``schedule`` section with ``rl_episodes``, ``validation_every``,
-    ``validation_cases`` and ``checkpoint_every``.
+    A subclass's constructor sets the attributes below; ``schedule`` is its algorithm's
+    config section (``rl_episodes``, ``validation_every``, ``validation_cases``,
+    ``checkpoint_every``).
     """
 
     label = "training"
-    schedule = None  # the algorithm's config section
+    cfg: Config
+    schedule: DVLConfig | A2CMPConfig
+    run_dir: Path
+    progress: bool  # show progress bars
+    stage: str  # "il", "rl" or "done": the phase a resumed run continues from
+    episode: int  # RL episodes finished
+    best: dict | None  # the best validation summary so far
+    il_summary: dict | None  # what imitation (or a warm start) left, for checkpoints
     folder: RunFolder | None = None
     _elapsed_before = 0.0  # training seconds of earlier calls (resumes), from the checkpoint
     _clock: float | None = None  # perf_counter() when this call's training began
@@ -43,7 +54,9 @@ class TrainingLoop:
     def elapsed_s(self, value: float) -> None:
         self._elapsed_before, self._clock = float(value), None
 
-    def open_run_dir(self, path, cfg, algo: str, resume: bool, overwrite: bool, info: dict | None = None) -> Path:
+    def open_run_dir(
+        self, path: str | Path, cfg: Config, algo: str, resume: bool, overwrite: bool, info: dict | None = None
+    ) -> Path:
         """Create or reopen the run folder and hold its lock until :meth:`train` returns (or this process dies)."""
         self.folder = prepare_run_dir(path, cfg, algo, resume, overwrite, info)
         return self.folder.path
@@ -64,40 +77,49 @@ class TrainingLoop:
 
     # -- what each algorithm supplies ---------------------------------------------------------
     def imitation(self) -> None:
+        """Phase 1: demonstrations, imitation, targets and memory initialised (sets ``stage = "rl"``)."""
         raise NotImplementedError
 
     def rl_episodes(self) -> Iterator[dict]:
-        """Run the next episode(s), learn from them, advance ``self.episode`` and yield one metrics row each."""
+        """One RL episode: act, store it if qualified, update the network; advance ``episode``, yield its row."""
         raise NotImplementedError
 
     def sync(self) -> None:
-        """Called after every episode: the algorithm's periodic network copy."""
+        """Called after every episode: the target update every K episodes."""
         raise NotImplementedError
 
-    def greedy_policy(self):
+    def greedy_policy(self) -> Policy:
+        """What validation scores and the checkpoint ships."""
         raise NotImplementedError
 
     def _save(self, which: str) -> None:
         raise NotImplementedError
 
-    # -- the shared loop ----------------------------------------------------------------------
+    # -- the phases ---------------------------------------------------------------------------
     def train(self) -> Path:
         """Run (or finish) every phase; returns the path of the best checkpoint. Releases the folder's lock."""
         self._elapsed_before, self._clock = self.elapsed_s, time.perf_counter()
         try:
-            return self._train()
+            if self.stage == "il":  # a resumed run past imitation skips it
+                self.imitation()
+            self.reinforcement_learning()
+            return self.finish()
         finally:
             self.elapsed_s = self.elapsed_s  # stop the clock
             self.release()
 
-    def _train(self) -> Path:
-        if self.stage == "il":
-            self.imitation()
+    def reinforcement_learning(self) -> None:
+        """Phase 2, the episode loop (Algorithm 1 lines 4-14, Algorithm 3 lines 5-28).
+
+        Each episode: :meth:`rl_episodes` acts, stores and updates; :meth:`sync` updates
+        the target on its period; then validation and a checkpoint on theirs. The model
+        imitation left is validated first, so it competes for "best" too.
+        """
         sched = self.schedule
         metrics = MetricsWriter(self.run_dir / "metrics.jsonl", keep_until_episode=self.episode)
         val_log = MetricsWriter(self.run_dir / "validation.jsonl", keep_until_episode=self.episode or -1)
         if self.episode == 0 and sched.validation_cases:
-            self._validate(val_log)  # the imitation-only model competes for "best" too
+            self._validate(val_log)
         bar = progress_bar(sched.rl_episodes, self.episode, f"{self.label} reinforcement learning", self.progress)
         try:
             while self.episode < sched.rl_episodes:
@@ -115,11 +137,17 @@ class TrainingLoop:
             bar.close()
             metrics.close()
             val_log.close()
+
+    def finish(self) -> Path:
+        """Phase 3, return the network (Algorithm 1 line 15, Algorithm 3 line 29): the best checkpoint's path.
+
+        ``last`` is written after ``stage = "done"``: a kill before it resumes and finishes again.
+        """
         self.stage = "done"
         best = self.run_dir / "checkpoints" / "best.safetensors"
         if not best.is_file():
             self._save("best")
-        self._save("last")  # last: a kill before this line resumes and finishes again
+        self._save("last")
         return best
 
     def _validate(self, val_log: MetricsWriter) -> None:
