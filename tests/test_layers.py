@@ -81,3 +81,25 @@ def test_the_walk_catches_lazy_and_relative_upward_imports():
     ]
     assert upward_imports(relative, "crowdplan.policies.dvl") == ["crowdplan.policies.dvl:1 imports crowdplan.training"]
     assert upward_imports("from crowdplan.training.checkpoint import load_checkpoint\n", "crowdplan.policies.x") == []
+
+
+def private_imports(source: str, module: str) -> list[str]:
+    """``from crowdplan.x import _name`` in another module: a private name used across a module boundary."""
+    return [
+        f"{module}:{node.lineno} imports {node.module}.{a.name}"
+        for node in ast.walk(ast.parse(source))
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("crowdplan") and node.module != module
+        for a in node.names
+        if a.name.startswith("_") and not a.name.startswith("__")
+    ]
+
+
+def test_no_module_imports_another_modules_private_names():
+    found = []
+    for path in sorted((SRC / "crowdplan").rglob("*.py")):
+        found += private_imports(path.read_text(), module_name(path))
+    assert not found, "private names imported across modules (make them public):\n" + "\n".join(found)
+    sample = "from crowdplan.visualization.animation import _Frames, pick_overlay\nfrom crowdplan import __version__\n"
+    assert private_imports(sample, "crowdplan.visualization.video") == [
+        "crowdplan.visualization.video:1 imports crowdplan.visualization.animation._Frames"
+    ]

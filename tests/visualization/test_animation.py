@@ -66,7 +66,7 @@ def test_overlay_cells_are_centred_on_the_action_sets_own_headings(with_extras, 
     from crowdplan.envs.actions import ActionSet
 
     actions = ActionSet(ActionConfig(), SimConfig(kinematics=kinematics))
-    frames = animation._Frames(
+    frames = animation.EpisodeFrames(
         with_extras,
         size_in=2.0,
         dpi=30,

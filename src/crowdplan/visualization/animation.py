@@ -76,8 +76,11 @@ def _ring_edges(values: np.ndarray) -> np.ndarray:
     return np.concatenate([[values[0] / 2], (values[:-1] + values[1:]) / 2, [last]])
 
 
-class _Frames:
-    """One figure whose artists are updated per step (much faster than redrawing from scratch)."""
+class EpisodeFrames:
+    """One episode's animation figure; ``render(k)`` moves its artists to step k (faster than redrawing).
+
+    :mod:`.video` picks the steps and writes the frames.
+    """
 
     def __init__(
         self,
@@ -220,7 +223,7 @@ class _Frames:
         from matplotlib.colors import to_rgba
 
         self.circles.set_offsets(pos)
-        self.circles.set_facecolors([to_rgba(c, a) for c, a in zip(self.colors, alpha, strict=True)])
+        self.circles.set_facecolor([to_rgba(c, a) for c, a in zip(self.colors, alpha, strict=True)])
         self.arrows.set_offsets(pos)
         self.arrows.set_UVC(vel[:, 0] * self.arrow_s, vel[:, 1] * self.arrow_s)
         lo = 0 if self.trail_steps is None else max(0, k - self.trail_steps)
@@ -236,12 +239,12 @@ class _Frames:
         hit = collision_point(rec) if last else None
         self.hit.set_data(*(([hit[0]], [hit[1]]) if hit is not None else ([], [])))
         if self.overlay and rec.steps:
-            self._render_overlay(d)
+            self._render_overlay(d, self.overlay)
         return figure_rgb(self.fig)
 
-    def _render_overlay(self, d: int) -> None:
-        a, v = self.actions, np.asarray(self.rec.extras[self.overlay][d], dtype=float)
-        lo, hi = (0.0, float(v.max())) if self.overlay == "action_probs" else (float(v.min()), float(v.max()))
+    def _render_overlay(self, d: int, overlay: str) -> None:
+        a, v = self.actions, np.asarray(self.rec.extras[overlay][d], dtype=np.float64)
+        lo, hi = (0.0, float(v.max())) if overlay == "action_probs" else (float(v.min()), float(v.max()))
         hi = hi if hi > lo else lo + 1e-9
         self.mesh.set_array(v[1:].reshape(len(a.headings), len(a.speed_fractions)).T.ravel())
         # Policies whose labels are relative to a rotating frame (A2CMP's goal frame) record its angle.
@@ -256,5 +259,5 @@ class _Frames:
             self.chosen.set_data([a.headings[h]], [a.speed_fractions[s]])
         else:
             self.chosen.set_data([0.0] if idx == 0 else [], [0.0] if idx == 0 else [])
-        name = "probability" if self.overlay == "action_probs" else "value"
+        name = "probability" if overlay == "action_probs" else "value"
         self.ptitle.set_text(f"action {name}: {lo:.3g} .. {hi:.3g}")

@@ -17,7 +17,7 @@ import numpy as np
 from crowdplan.envs.actions import ActionSet
 from crowdplan.errors import CrowdplanError
 from crowdplan.rollout import EpisodeRecord
-from crowdplan.visualization.animation import _Frames, pick_overlay
+from crowdplan.visualization.animation import EpisodeFrames, pick_overlay
 
 
 def frame_steps(record: EpisodeRecord, stride: int = 1, max_frames: int | None = None) -> list[int]:
@@ -47,7 +47,7 @@ def render_frames(
     """Yield the frames (H, W, 3) uint8 of an episode; ``size_in*dpi`` pixels high, wider with an overlay."""
     actions = actions or ActionSet()
     key = pick_overlay(record, overlay, actions)
-    frames = _Frames(
+    frames = EpisodeFrames(
         record,
         size_in=size_in,
         dpi=dpi,
@@ -127,7 +127,7 @@ def save_animation(
                 ffmpeg_log_level="error",
             ) as writer:
                 for f in frames:
-                    writer.append_data(_pad16(f))
+                    writer.append_data(_pad16(f))  # type: ignore[attr-defined]  # imageio's stub: base class
             return path
         gif = path.with_suffix(".gif")
         print(
