@@ -176,6 +176,23 @@ def test_a2cmp_without_imitation_needs_no_teacher(tmp_path):
     assert json.loads((tmp_path / "noil" / "run.json").read_text())["algo"] == "a2cmp_noil"
 
 
+@pytest.mark.parametrize("algo", ["dvl", "a2cmp"])
+def test_store_keeps_an_episode_only_when_it_ends_at_the_goal_or_in_a_collision(tmp_path, algo):
+    """Algorithm 1 line 8 as CrowdNav runs it, Algorithm 3 line 13: a timed-out episode is not stored."""
+    import dataclasses
+
+    cfg = load_config(overrides=DVL_TINY + A2_TINY + ["a2cmp.imitation=false"])
+    trainer = (
+        DVLTrainer(cfg, tmp_path, progress=False) if algo == "dvl" else A2CMPTrainer(cfg, tmp_path, progress=False)
+    )
+    rec = trainer.act(0.5) if algo == "dvl" else trainer.act()
+    trainer.store(dataclasses.replace(rec, outcome=T.Outcome.TIMEOUT))
+    assert len(trainer.memory) == 0
+    for outcome in (T.Outcome.SUCCESS, T.Outcome.COLLISION):
+        trainer.store(dataclasses.replace(rec, outcome=outcome))
+    assert len(trainer.memory) == 2 * rec.steps
+
+
 def _tiny_dvl_teacher(cfg):
     from crowdplan.policies.dvl import DVLPolicy
     from crowdplan.policies.features import value_input_dim
