@@ -17,8 +17,6 @@ reward. A timeout is a truncation, not an absorbing state, so Phi keeps its valu
 
 from __future__ import annotations
 
-from typing import cast
-
 import numpy as np
 
 from crowdplan.config import RewardConfig
@@ -82,7 +80,7 @@ def goal_distance(robot_pos: np.ndarray, robot_goal: np.ndarray) -> np.ndarray:
 
 def total_reward(terms: dict[str, np.ndarray]) -> np.ndarray:
     """Sum of the named terms."""
-    return cast(np.ndarray, sum(terms[k] for k in TERMS))  # sum's stub allows its int start; TERMS is not empty
+    return sum(terms[k] for k in TERMS)
 
 
 def step_discount(cfg: RewardConfig, time_step_s: float, v_pref: float | np.ndarray) -> np.ndarray:

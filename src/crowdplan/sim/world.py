@@ -21,7 +21,7 @@ from crowdplan.config import OrcaConfig, SimConfig, WorldConfig
 from crowdplan.errors import CrowdplanError
 from crowdplan.sim.crowd import MixedHumans
 from crowdplan.sim.geometry import min_separation
-from crowdplan.sim.humans import ConstantVelocityHumans, OrcaHumans, make_humans
+from crowdplan.sim.humans import OrcaHumans, make_humans
 from crowdplan.sim.kinematics import turn_violation
 from crowdplan.sim.obstacles import sweep_distance
 from crowdplan.sim.state import CrowdState, EpisodeSpec, StepEvents
@@ -62,7 +62,6 @@ class CrowdWorld:
         self.n_humans = sim_cfg.n_humans
         self.state = CrowdState.empty(batch_size, sim_cfg.n_humans)
         self.done = np.ones(batch_size, dtype=bool)  # a slot is done until reset
-        self._humans: OrcaHumans | ConstantVelocityHumans | MixedHumans
         if world_cfg is None or world_cfg.is_default:
             self._humans = make_humans(sim_cfg, self.orca_cfg, batch_size)
         else:
@@ -113,17 +112,17 @@ class CrowdWorld:
         if not (speed <= self.state.robot_v_pref).all():  # usually finite and within v_pref: nothing to clip
             vel, speed = self._clip_velocities(vel, speed)
         if self._turn_limit is not None:
-            self._check_turns(vel, self._turn_limit)
+            self._check_turns(vel)
         return vel, speed
 
-    def _check_turns(self, vel: np.ndarray, limit: float) -> None:
-        """A unicycle robot cannot be asked to turn faster than its limit (rad a step)."""
-        excess = np.where(self.done, 0.0, turn_violation(vel, self.state.robot_theta, limit))
+    def _check_turns(self, vel: np.ndarray) -> None:
+        """A unicycle robot cannot be asked to turn faster than its limit."""
+        excess = np.where(self.done, 0.0, turn_violation(vel, self.state.robot_theta, self._turn_limit))
         if np.any(excess > 0):
             b = int(np.flatnonzero(excess > 0)[0])
             raise ActionError(
-                f"the unicycle robot can turn at most {limit:.3f} rad a step, but the velocity asks "
-                f"for {limit + excess[b]:.3f} rad; use the rotation-limited action set "
+                f"the unicycle robot can turn at most {self._turn_limit:.3f} rad a step, but the velocity asks "
+                f"for {self._turn_limit + excess[b]:.3f} rad; use the rotation-limited action set "
                 "(ActionSet with sim.kinematics=unicycle) or sim.kinematics.limit_turn"
             )
 
@@ -226,7 +225,7 @@ class CrowdWorld:
                 ((vx, vy),) = vel.tolist()
                 speed = float(speeds[0])
         if self._turn_limit is not None:
-            self._check_turns(vel, self._turn_limit)
+            self._check_turns(vel)
         ((rx, ry),) = s.robot_pos.tolist()
         ((gx, gy),) = s.robot_goal.tolist()
         robot_radius = float(s.robot_radius[0])
@@ -250,7 +249,7 @@ class CrowdWorld:
 
         # Closest approach over the step (geometry.min_separation), then constant-velocity moves.
         dmin = math.inf
-        new_pos: list[float] = []
+        new_pos = []
         for (px, py), (hvx, hvy), radius in zip(human_pos, human_vel, human_radius, strict=True):
             qx, qy = rx - px, ry - py
             wx, wy = vx - hvx, vy - hvy
