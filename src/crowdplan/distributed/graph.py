@@ -69,7 +69,7 @@ def build_graph(spec: SweepSpec, root: Path) -> list[Node]:
                 trained[stage] = node.id
             shard_ids = []
             for label in spec.policies:
-                stage = POLICY_STAGE[label]
+                trained_by = POLICY_STAGE[label]  # the training stage whose model it loads; None: none
                 name, mode = POLICY_BUILD[label]
                 # a sampling policy draws from one generator across cases: one shard (evaluation/shards.py)
                 ranges = shard_ranges(0, spec.episodes, 1 if mode == "sample" else spec.shards)
@@ -81,7 +81,7 @@ def build_graph(spec: SweepSpec, root: Path) -> list[Node]:
                             "label": label,
                             "policy": name,
                             "mode": mode,
-                            "model": str(run_root / stage) if stage else None,
+                            "model": str(run_root / trained_by) if trained_by else None,
                             "config_toml": base_toml,
                             "phase": spec.phase,
                             "start": start,
@@ -90,7 +90,7 @@ def build_graph(spec: SweepSpec, root: Path) -> list[Node]:
                             "records": spec.report is not None and start < RECORDS_KEPT,
                             "records_kept": RECORDS_KEPT,
                         },
-                        (trained[stage],) if stage else (),
+                        (trained[trained_by],) if trained_by else (),
                     )
                     nodes.append(node)
                     shard_ids.append(node.id)
