@@ -110,6 +110,7 @@ def run_episodes(
     dt, dd = cfg.sim.time_step_s, cfg.sim.discomfort_dist_m
     n_obstacles = n_observed_obstacles(cfg.world)
     buffers: list[_Buffer | None] = [None] * b
+    maps: list[tuple[np.ndarray, ...]] = [()] * b  # each slot's static obstacles (the robot knows the map)
     results: dict[int, EpisodeRecord] = {}
     next_case = 0
 
@@ -121,6 +122,7 @@ def run_episodes(
         case = queue[next_case]
         spec = sample_episode(case_rng(case.phase, case.index, case.seed), cfg.sim, case.phase, cfg.world)
         world.reset(slot, spec)
+        maps[slot] = tuple(spec.obstacles)
         buffers[slot] = _Buffer(case=case, goals=spec.human_goal.copy(), order=next_case)
         next_case += 1
 
@@ -134,10 +136,12 @@ def run_episodes(
         rows = np.flatnonzero(active)
         robot_all = world.state.robot_full()
         humans_all = world.state.humans_observable()
-        obstacles = None
+        obstacles, shapes = None, None
         if n_obstacles:
             obstacles = world.state.obstacle_entities(n_obstacles)[0][rows]
-        obs = Observation(robot_all[rows], humans_all[rows], dt, cfg.sim.turn_limit, obstacles)
+        if cfg.world.has_obstacles:
+            shapes = tuple(maps[slot] for slot in rows.tolist())
+        obs = Observation(robot_all[rows], humans_all[rows], dt, cfg.sim.turn_limit, obstacles, shapes)
         t0 = time.perf_counter()
         out = policy.act(obs, rng)
         if stats is not None:

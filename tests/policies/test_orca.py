@@ -84,3 +84,60 @@ def test_invisible_robot_is_much_worse_than_visible():
     recs = run_episodes(cfg, OrcaPolicy(cfg.orca), cases_for("test", 60), np.random.default_rng(0), batch_size=16)
     rate = summarize(recs, cfg.reward, 0.2)["success_rate"]
     assert 0.25 <= rate <= 0.65  # CrowdNav's published figure in this setting is 0.43 (wide band for 60 cases)
+
+
+# Outcome and steps of test cases 0-11 from main before the ORCA robot learned walls (issue 17):
+# open scenes must keep the original code path, so these stay exactly as they were.
+OPEN_VISIBLE = ["S37", "S40", "S42", "S42", "S40", "S40", "S39", "S63", "S42", "S45", "S36", "S38"]
+OPEN_INVISIBLE = ["S44", "C24", "S48", "S41", "S39", "C14", "C16", "C40", "S38", "C24", "S47", "S50"]
+
+
+def test_open_world_episodes_are_unchanged():
+    for visible, expected in (("true", OPEN_VISIBLE), ("false", OPEN_INVISIBLE)):
+        cfg = load_config(None, [f"sim.robot_visible={visible}"])
+        recs = run_episodes(cfg, OrcaPolicy(cfg.orca), cases_for("test", 12), np.random.default_rng(0), batch_size=4)
+        assert [r.outcome.name[0] + str(r.steps) for r in recs] == expected
+
+
+def wall_hits(records) -> int:
+    """Episodes in which the robot's swept path touches an obstacle edge."""
+    from crowdplan.sim.obstacles import sweep_distance
+
+    hits = 0
+    for r in records:
+        p = r.robot[:, :2]
+        gap = sweep_distance(p[:-1], p[1:], r.obstacle_segments).min() - r.robot[0, 4]
+        hits += bool(gap <= 0.0)
+    return hits
+
+
+class MapBlind(OrcaPolicy):
+    """The ORCA robot as it was before it read the map."""
+
+    def act(self, obs, rng=None):
+        return super().act(Observation(obs.robot, obs.humans, obs.time_step_s, obs.max_turn_rad), rng)
+
+
+def test_the_orca_robot_keeps_off_the_walls_of_obstacle_scenes():
+    for scene in ("corridor", "room"):
+        cfg = load_config(None, ["sim.n_humans=3", f"world.scene={scene}"])
+        cases = cases_for("test", 6)
+        recs = run_episodes(cfg, OrcaPolicy(cfg.orca), cases, np.random.default_rng(0), batch_size=3)
+        assert wall_hits(recs) == 0, scene
+        assert sum(r.outcome is Outcome.SUCCESS for r in recs) >= 4, scene
+    # Without the map it drives into the room's table on its straight line.
+    blind = run_episodes(cfg, MapBlind(cfg.orca), cases, np.random.default_rng(0), batch_size=3)
+    assert wall_hits(blind) >= 5
+
+
+def test_it_routes_round_a_wall_in_its_way_and_rvo2_keeps_it_off():
+    wall = (np.array([[1.0, -1.0], [1.0, 1.0]]),)  # a thin wall across the straight line to the goal
+    obs = observation((0.0, 0.0), (3.0, 0.0))
+    obs = Observation(obs.robot, obs.humans, 0.25, None, None, (wall,))
+    vel = OrcaPolicy().act(obs).velocities[0]
+    assert abs(vel[1]) > 0.3 and np.hypot(*vel) <= 1.0 + 1e-12  # heads for a corner of the wall
+    # RVO2's obstacle constraint: 0.4 m in front of the wall it does not drive on into it.
+    close = observation((0.55, 0.0), (3.0, 0.0), robot_vel=(1.0, 0.0))
+    close = Observation(close.robot, close.humans, 0.25, None, None, (wall,))
+    ahead = OrcaPolicy().act(close).velocities[0]
+    assert 0.55 + ahead[0] * 0.25 < 1.0 - 0.3

@@ -20,7 +20,11 @@ class Observation:
         obstacles: in scenes with static obstacles, the robot's nearest obstacle edges as static
             entities (B, K, 5) in the human layout, zero rows past each scene's edges
             (:meth:`crowdplan.sim.CrowdState.obstacle_entities`, docs/world.md); None in open scenes.
-            No shipped policy reads them yet.
+            No learned policy reads them yet.
+        obstacle_shapes: in scenes with static obstacles, each episode's whole static map: its
+            obstacles as ``(V, 2)`` vertex arrays (two vertices a segment, more a counter-clockwise
+            polygon), as the scene drew them; None in open scenes. A robot is assumed to know the
+            map; the ORCA robot plans its route on it and hands it to RVO2 (docs/world.md).
     """
 
     robot: np.ndarray
@@ -28,6 +32,7 @@ class Observation:
     time_step_s: float
     max_turn_rad: float | None = None
     obstacles: np.ndarray | None = None
+    obstacle_shapes: tuple[tuple[np.ndarray, ...], ...] | None = None
 
     @property
     def batch_size(self) -> int:
@@ -35,7 +40,10 @@ class Observation:
 
     def select(self, rows: np.ndarray) -> Observation:
         obstacles = None if self.obstacles is None else self.obstacles[rows]
-        return Observation(self.robot[rows], self.humans[rows], self.time_step_s, self.max_turn_rad, obstacles)
+        shapes = None
+        if self.obstacle_shapes is not None:  # index like the arrays (integer rows or a boolean mask)
+            shapes = tuple(self.obstacle_shapes[i] for i in np.arange(self.batch_size)[rows].tolist())
+        return Observation(self.robot[rows], self.humans[rows], self.time_step_s, self.max_turn_rad, obstacles, shapes)
 
 
 @dataclass
@@ -71,7 +79,7 @@ def nearest_humans(obs: Observation, n: int) -> Observation:
         return obs
     order = nearest_first(obs.robot, obs.humans)[:, :n]
     humans = np.take_along_axis(obs.humans, order[..., None], axis=1)
-    return Observation(obs.robot, humans, obs.time_step_s, obs.max_turn_rad, obs.obstacles)
+    return Observation(obs.robot, humans, obs.time_step_s, obs.max_turn_rad, obs.obstacles, obs.obstacle_shapes)
 
 
 @runtime_checkable

@@ -7,6 +7,8 @@ keep every episode bit-identical whether it runs alone or in a batch.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pyrvo
 
@@ -67,14 +69,21 @@ def one_step_velocities(
     max_speed: np.ndarray,
     pref_vel: np.ndarray,
     which: int | None = None,
+    obstacles: Sequence[np.ndarray] = (),
 ) -> np.ndarray:
     """ORCA's new velocity for a set of agents from scratch (used by the ORCA robot policy).
 
     Args:
         which: return only this agent's velocity (shape (2,)); all (K, 2) if None.
+        obstacles: static obstacles, each ``(V, 2)`` (polygons counter-clockwise), added as RVO2
+            obstacles exactly as the ORCA humans' simulator adds them (:mod:`crowdplan.sim.crowd`).
     """
     sim = new_simulator(cfg, time_step_s)
     add_agents(sim, cfg, pos, vel, radius, max_speed)
+    for vertices in obstacles:
+        sim.add_obstacle(np.asarray(vertices, dtype=float).tolist())
+    if len(obstacles):
+        sim.process_obstacles()
     for i, pv in enumerate(pref_vel.tolist()):
         sim.set_agent_pref_velocity(i, pv)
     sim.do_step()
