@@ -31,3 +31,15 @@ def test_bench_training_quick_prints_one_row_per_algorithm_with_crowdnav_beside(
         assert min(il, act, learn) > 0.0 and abs(total - act - learn) < 2e-3
         assert float(r[6]) > 0.0
     assert rows[1][5] == "CADRL 0.78-0.90 s" and rows[2][7].startswith("SARL 43-69 ms")
+
+
+SUITE_BENCH = BENCH.parent / "bench_suite.py"
+
+
+def test_bench_suite_times_each_cell_and_the_total(capsys, monkeypatch):
+    argv = [str(SUITE_BENCH), "--policy", "orca", "--episodes", "1", "--cells", "circle-orca-5-visible,room-sf-5"]
+    monkeypatch.setattr(sys, "argv", argv)
+    runpy.run_path(str(SUITE_BENCH), run_name="__main__")
+    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    assert [r[0] for r in rows[1:]] == ["| circle-orca-5-visible", "| room-sf-5", "| total (best of 1)"]
+    assert float(rows[-1][1].rstrip(" |")) >= float(rows[1][1].rstrip(" |")) > 0.0

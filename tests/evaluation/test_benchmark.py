@@ -1,4 +1,4 @@
-"""The benchmark skeleton: fixed cells, their configs, results as JSON and Markdown, one-line errors."""
+"""The benchmark suite: fixed cells covering its axes, their configs, results as JSON and Markdown, one-line errors."""
 
 import json
 
@@ -6,7 +6,15 @@ import pytest
 
 from crowdplan.cli.main import main
 from crowdplan.config import load_config
-from crowdplan.evaluation.benchmark import CELLS, BenchmarkError, cell_config, run_benchmark, select_cells
+from crowdplan.evaluation.benchmark import (
+    CELLS,
+    SUITE,
+    BenchmarkError,
+    cell_config,
+    describe,
+    run_benchmark,
+    select_cells,
+)
 from crowdplan.policies.straight import StraightLinePolicy
 
 
@@ -17,6 +25,18 @@ def test_the_matrix_covers_the_issues_required_cells():
     crowd = cell_config(load_config(), "circle-orca-20-invisible")
     assert crowd.sim.n_humans == 20 and not crowd.sim.robot_visible
     assert cell_config(load_config(), "room-sf-5").world.has_obstacles
+
+
+def test_the_cells_cover_every_axis_of_the_suite():
+    axes = [describe(cell_config(load_config(), c)) for c in CELLS]
+    assert {a["robot_visible"] for a in axes} == {True, False}
+    assert {a["humans"] for a in axes} >= {5, 10, 20}
+    models = {a["models"] for a in axes}
+    for model in ("orca", "social_force", "constant_velocity", "standing", "replay"):
+        assert model in models
+    assert any("+" in m for m in models) and any("groups" in m for m in models)
+    assert {a["scene"] for a in axes} == {"circle", "square", "corridor", "room", "random_obstacles"}
+    assert SUITE == "crowdplan-suite-v1"
 
 
 def test_cells_start_from_the_users_config_but_set_their_own_world():
@@ -52,8 +72,16 @@ def test_run_and_write_two_cells(tmp_path, capsys):
     )
     assert code == 0
     data = json.loads((tmp_path / "out" / "straight.json").read_text())
-    assert data["cells"] == json.loads(json.dumps(result["cells"]))
-    assert "| room-sf-5 | 0.000 | 1.000 |" in (tmp_path / "out" / "straight.md").read_text()
+    assert data["suite"] == SUITE and data["episodes_per_cell"] == 2 and data["policy"] == "straight"
+    assert (
+        data["command"] == "crowdplan benchmark --policy straight --episodes 2 --cells circle-orca-5-visible,room-sf-5"
+    )
+    for key in ("success_rate", "collision_rate", "min_separation_m", "intrusion_share", "path_irregularity_rad"):
+        assert data["cells"]["room-sf-5"][key] == result["cells"]["room-sf-5"][key]
+    assert data["cells"]["room-sf-5"]["obstacle_collision_rate"] == 1.0  # the table, not a human
+    assert data["cells"]["room-sf-5"]["nav_time_s"] is None  # no success: strict JSON null, not NaN
+    assert data["means"]["success_rate"] == result["mean_success"] == data["mean_success"]
+    assert "| room-sf-5 | 0.00 [0.00, 0.66] | 1.00 (1.00) |" in (tmp_path / "out" / "straight.md").read_text()
     assert "mean success over 2 cells" in capsys.readouterr().out
 
 

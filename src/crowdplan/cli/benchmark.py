@@ -1,21 +1,34 @@
-"""``crowdplan benchmark``: one policy on the fixed matrix of cells of :mod:`crowdplan.evaluation.benchmark`."""
+"""``crowdplan benchmark``: one policy on the fixed cells of :mod:`crowdplan.evaluation.benchmark`, or the leaderboard.
+
+``--table DIR`` evaluates nothing: it writes the leaderboard Markdown of the results in DIR
+(:mod:`crowdplan.evaluation.leaderboard`) to ``--md`` or standard output.
+"""
 
 from __future__ import annotations
 
 import argparse
+import re
 
 from crowdplan.cli.common import int_in, positive_int
 from crowdplan.config import load_config
+from crowdplan.errors import CrowdplanError
+from crowdplan.evaluation.benchmark import EPISODES
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("benchmark", help="evaluate a policy on the fixed cells of the benchmark suite (skeleton)")
+    p = sub.add_parser(
+        "benchmark", help="evaluate a policy on the fixed cells of the benchmark suite, or write its leaderboard"
+    )
     p.add_argument("--policy", default="orca", help="orca, dvl, sarl, a2cmp, a2cmp_attention or straight")
     p.add_argument("--model", help="run folder, checkpoint or name of shipped weights (default: the shipped weights)")
     p.add_argument("--cells", help="comma-separated cells to run (default: all; an unknown name lists them)")
-    p.add_argument("--episodes", type=positive_int, default=100, help="test cases per cell (default 100)")
+    p.add_argument("--episodes", type=positive_int, default=EPISODES, help=f"test cases per cell (default {EPISODES})")
     p.add_argument("--batch", type=int_in(1, 4096), default=10, help="episodes stepped at once (default 10)")
-    p.add_argument("--out", help="folder for <policy>.json and <policy>.md (default: print the table only)")
+    p.add_argument("--out", help="folder for <label>.json and <label>.md (default: print the table only)")
+    p.add_argument("--label", help="name of the policy in the results and their file names (default: --policy)")
+    p.add_argument("--table", metavar="DIR", help="write the leaderboard of the results in DIR; evaluate nothing")
+    p.add_argument("--md", metavar="FILE", help="with --table: the Markdown file to write (default: print it)")
+    p.add_argument("--check", action="store_true", help="with --table --md: write nothing; fail if FILE is stale")
     p.add_argument("--config", help="TOML file of settings the cells start from (defaults: the paper's)")
     p.add_argument(
         "--set",
@@ -28,11 +41,50 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _command(args: argparse.Namespace) -> str:
+    """The command line that reproduces a result (its options that change the numbers)."""
+    parts = ["crowdplan benchmark --policy", args.policy, "--episodes", str(args.episodes)]
+    for flag, value in (("--model", args.model), ("--cells", args.cells), ("--config", args.config)):
+        if value:
+            parts += [flag, value]
+    for item in args.overrides:
+        parts += ["--set", item]
+    return " ".join(parts)
+
+
+def table(args: argparse.Namespace) -> int:
+    """``--table``: the leaderboard of a folder of results."""
+    from pathlib import Path
+
+    from crowdplan.evaluation.leaderboard import leaderboard_markdown, load_results
+
+    text = leaderboard_markdown(load_results(args.table))
+    if not args.md:
+        if args.check:
+            raise CrowdplanError("--check needs --md FILE, the leaderboard file to compare")
+        print(text, end="")
+        return 0
+    md = Path(args.md)
+    if args.check:
+        if not md.is_file() or md.read_text() != text:
+            raise CrowdplanError(f"{md} is out of date with {args.table!r}; run `crowdplan benchmark --table ...`")
+        return 0
+    md.parent.mkdir(parents=True, exist_ok=True)
+    md.write_text(text)
+    print(f"wrote {md}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     from crowdplan.evaluation.benchmark import run_benchmark, select_cells, to_markdown, write_results
     from crowdplan.paths import check_output_dir
     from crowdplan.policies.registry import make_policy
 
+    if args.table:
+        return table(args)
+    if args.md or args.check:
+        raise CrowdplanError("--md and --check go with --table DIR")
+    label = args.label or re.sub(r"[^A-Za-z0-9_.-]+", "_", args.policy)
     cells = select_cells(args.cells)
     if args.out:  # before any work
         check_output_dir(args.out, "--out folder")
@@ -45,7 +97,9 @@ def run(args: argparse.Namespace) -> int:
         return policy
 
     result = run_benchmark(base, policy_for, cells, args.episodes, args.batch)
+    result["model"] = args.model
+    result["command"] = _command(args)
     if args.out:
-        write_results(args.policy, result, args.out)
-    print(to_markdown(args.policy, result))
+        write_results(label, result, args.out)
+    print(to_markdown(label, result))
     return 0

@@ -1,0 +1,79 @@
+"""The leaderboard page: written from per-policy results, baselines first, stale pages and mixed suites caught."""
+
+import copy
+import json
+from pathlib import Path
+
+import pytest
+
+from crowdplan.cli.main import main
+from crowdplan.evaluation.leaderboard import LeaderboardError, leaderboard_markdown, load_results
+
+DOCS = Path(__file__).resolve().parents[2] / "docs"
+
+
+def result(policy, success, mean):
+    cell = {
+        "scene": "circle",
+        "humans": 5,
+        "models": "orca",
+        "robot_visible": False,
+        "success_rate": success,
+        "success_ci95": [success - 0.1, success + 0.05],
+    }
+    means = dict.fromkeys(
+        ["collision_rate", "timeout_rate", "obstacle_collision_rate", "min_separation_m", "intrusion_share"], 0.0
+    )
+    return {
+        "policy": policy,
+        "suite": "crowdplan-suite-v1",
+        "episodes_per_cell": 4,
+        "cells": {"circle-orca-5-invisible": cell},
+        "means": {**means, "success_rate": mean, "path_irregularity_rad": None},
+        "seconds": 12.0,
+    }
+
+
+def write(folder, *results):
+    folder.mkdir(exist_ok=True)
+    for r in results:
+        (folder / f"{r['policy']}.json").write_text(json.dumps(r))
+
+
+def test_baselines_come_first_and_every_number_comes_from_the_files(tmp_path):
+    write(tmp_path, result("zzz", 0.9, 0.9), result("dvl", 0.5, 0.55), result("straight", 0.25, 0.125))
+    results = load_results(tmp_path)
+    assert [r["policy"] for r in results] == ["straight", "dvl", "zzz"]
+    text = leaderboard_markdown(results)
+    assert "| straight | **0.125** |" in text and "| dvl | **0.550** |" in text
+    assert "| circle-orca-5-invisible | circle | 5 | orca | no | 0.25<br>[0.15, 0.30] | 0.50<br>[0.40, 0.55] |" in text
+    assert "–" in text  # a null mean is shown as not measured
+
+
+def test_results_of_different_suites_or_case_counts_are_refused(tmp_path):
+    other = result("orca", 0.5, 0.5)
+    other["episodes_per_cell"] = 8
+    write(tmp_path, result("dvl", 0.5, 0.5), other)
+    with pytest.raises(LeaderboardError, match="different suites, case counts or cell sets"):
+        load_results(tmp_path)
+    with pytest.raises(LeaderboardError, match="no benchmark results"):
+        load_results(tmp_path / "missing")
+
+
+def test_cli_writes_and_checks_the_page(tmp_path, capsys):
+    write(tmp_path / "suite", result("dvl", 0.5, 0.5))
+    page = tmp_path / "board.md"
+    assert main(["benchmark", "--table", str(tmp_path / "suite"), "--md", str(page)]) == 0
+    assert main(["benchmark", "--table", str(tmp_path / "suite"), "--md", str(page), "--check"]) == 0
+    changed = copy.deepcopy(result("dvl", 0.5, 0.75))
+    write(tmp_path / "suite", changed)
+    assert main(["benchmark", "--table", str(tmp_path / "suite"), "--md", str(page), "--check"]) == 2
+    (tmp_path / "suite" / "bad.json").write_text("{}")
+    assert main(["benchmark", "--table", str(tmp_path / "suite")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(line.startswith("crowdplan: error: ") for line in err)
+
+
+def test_the_published_leaderboard_is_up_to_date():
+    page = DOCS / "benchmark.md"
+    assert page.read_text() == leaderboard_markdown(load_results(DOCS / "data" / "suite"))
