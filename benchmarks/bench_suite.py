@@ -1,4 +1,4 @@
-"""Wall time of one full run of the benchmark suite for one policy (issue 17: at most 10 minutes).
+"""Wall time of one full run of the benchmark suite for one policy (the target: at most 10 minutes).
 
 Usage::
 
