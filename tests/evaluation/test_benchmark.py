@@ -91,5 +91,16 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
     assert (
         main(["benchmark", "--cells", "circle-orca-5-visible", "--episodes", "1", "--out", str(tmp_path / "file")]) == 2
     )
+    assert main(["benchmark", "--md", str(tmp_path / "board.md")]) == 2  # --md belongs to --table
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 2 and all(line.startswith("crowdplan: error: ") for line in err)
+    assert len(err) == 3 and all(line.startswith("crowdplan: error: ") for line in err)
+    assert "--md and --check go with --table DIR" in err[2]
+
+
+def test_a_plugin_policy_gets_a_file_name_of_its_own(tmp_path):
+    plugin = "examples/my_policy.py:make"
+    args = ["benchmark", "--policy", plugin, "--cells", "circle-orca-5-visible", "--episodes", "1"]
+    assert main([*args, "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "examples_my_policy.py_make.json").is_file()
+    assert main([*args, "--label", "cautious", "--out", str(tmp_path)]) == 0
+    assert json.loads((tmp_path / "cautious.json").read_text())["policy"] == "cautious"

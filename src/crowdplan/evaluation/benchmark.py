@@ -137,6 +137,11 @@ def _num(value, digits: int = 2) -> str:
     return f"{value:.{digits}f}" if isinstance(value, (int, float)) and math.isfinite(value) else "–"
 
 
+def _time(row: dict) -> str:
+    t = row["nav_time_s"]
+    return f"{t:.2f} {_ci(row['nav_time_ci95'])}" if isinstance(t, float) and math.isfinite(t) else "–"
+
+
 def to_markdown(policy: str, result: dict) -> str:
     """One table row per cell, then the means over the cells."""
     lines = [
@@ -149,8 +154,7 @@ def to_markdown(policy: str, result: dict) -> str:
     for cell, r in result["cells"].items():
         lines.append(
             f"| {cell} | {r['success_rate']:.2f} {_ci(r['success_ci95'])} | {r['collision_rate']:.2f} "
-            f"({r['obstacle_collision_rate']:.2f}) | {r['timeout_rate']:.2f} | {_num(r['nav_time_s'])} "
-            f"{_ci(r['nav_time_ci95'])} | {_num(r['min_separation_m'])} | {_num(r['intrusion_share'])} "
+            f"({r['obstacle_collision_rate']:.2f}) | {r['timeout_rate']:.2f} | {_time(r)} | {_num(r['min_separation_m'])} | {_num(r['intrusion_share'])} "
             f"| {_num(r['intrusions_per_episode'])} | {_num(r['path_irregularity_rad'])} |"
         )
     lines += ["", f"mean success over {len(result['cells'])} cells: {result['mean_success']:.3f}", ""]
