@@ -154,7 +154,8 @@ def to_markdown(policy: str, result: dict) -> str:
     for cell, r in result["cells"].items():
         lines.append(
             f"| {cell} | {r['success_rate']:.2f} {_ci(r['success_ci95'])} | {r['collision_rate']:.2f} "
-            f"({r['obstacle_collision_rate']:.2f}) | {r['timeout_rate']:.2f} | {_time(r)} | {_num(r['min_separation_m'])} | {_num(r['intrusion_share'])} "
+            f"({r['obstacle_collision_rate']:.2f}) | {r['timeout_rate']:.2f} | {_time(r)} "
+            f"| {_num(r['min_separation_m'])} | {_num(r['intrusion_share'])} "
             f"| {_num(r['intrusions_per_episode'])} | {_num(r['path_irregularity_rad'])} |"
         )
     lines += ["", f"mean success over {len(result['cells'])} cells: {result['mean_success']:.3f}", ""]
