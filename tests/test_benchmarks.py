@@ -72,3 +72,15 @@ def test_ppo_curves_plots_each_curve_and_refuses_an_empty_file(tmp_path, monkeyp
     )
     with pytest.raises(SystemExit, match="no curve points"):
         runpy.run_path(str(PPO_CURVES), run_name="__main__")
+
+
+SUITE_BENCH = BENCH.parent / "bench_suite.py"
+
+
+def test_bench_suite_times_each_cell_and_the_total(capsys, monkeypatch):
+    argv = [str(SUITE_BENCH), "--policy", "orca", "--episodes", "1", "--cells", "circle-orca-5-visible,room-sf-5"]
+    monkeypatch.setattr(sys, "argv", argv)
+    runpy.run_path(str(SUITE_BENCH), run_name="__main__")
+    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    assert [r[0] for r in rows[1:]] == ["| circle-orca-5-visible", "| room-sf-5", "| total (best of 1)"]
+    assert float(rows[-1][1].rstrip(" |")) >= float(rows[1][1].rstrip(" |")) > 0.0
