@@ -17,15 +17,9 @@ from gymnasium import spaces
 
 from crowdplan.config import Config, apply_overrides, config_from_dict, config_to_dict
 from crowdplan.envs.actions import ActionSet
-from crowdplan.envs.observation import (
-    FLAT,
-    check_observation_kind,
-    encode,
-    n_observed_obstacles,
-    observation_space,
-    select,
-)
+from crowdplan.envs.observation import FLAT, check_observation_kind, n_observed_obstacles, observation_space
 from crowdplan.envs.rewards import TERMS, goal_distance, reward_terms, step_discount, total_reward
+from crowdplan.envs.single_step import SingleStep
 from crowdplan.errors import CrowdplanError
 from crowdplan.scenarios import PHASES, case_rng, sample_episode
 from crowdplan.sim import CrowdState, CrowdWorld, EpisodeSpec, StepEvents
@@ -228,6 +222,7 @@ class CrowdNavEnv(gym.Env):
         self.observation_space = observation_space(self.observation, self.cfg.sim, self.cfg.world)
         self._n_obstacles = n_observed_obstacles(self.cfg.world)
         self._world = CrowdWorld(self.cfg.sim, self.cfg.orca, 1, self.cfg.world)
+        self._step = SingleStep(self._world, self.actions, self.cfg, self.observation, self._n_obstacles)
         self._running = False
         self._renderer = None
         self.case: int | None = None  # the indexed case being run, if any
@@ -254,26 +249,21 @@ class CrowdNavEnv(gym.Env):
         }
         if self.render_mode == "human":
             self.render()
-        return select(encode(self._world.state, self.observation, self._n_obstacles), 0), info
+        return self._step.observe(), info
 
     def step(self, action):
         if not self._running:
             raise CrowdplanError("the episode has ended (or never started); call reset() before step()")
-        index = check_actions(action, self.actions, 1)
-        events, terms, reward, outcome = advance(self._world, self.actions, self.cfg, index)
-        terminated = bool(events.collision[0] or events.reached_goal[0])
-        truncated = bool(events.timeout[0])
+        if type(action) in (int, np.int64) and 0 <= action < self.actions.n:
+            index = int(action)  # the common case, without array checks
+        else:
+            index = int(check_actions(action, self.actions, 1)[0])
+        # advance() on Python floats: the same numbers without numpy's per-call cost (envs/single_step.py).
+        obs, reward, terminated, truncated, info = self._step(index)
         self._running = not (terminated or truncated)
-        info = {
-            "outcome": Outcome(int(outcome[0])),
-            "reward_terms": {k: float(v[0]) for k, v in terms.items()},
-            "min_separation_m": float(events.min_separation_m[0]),
-            "time_s": float(self._world.state.time_s[0]),
-        }
         if self.render_mode == "human":
             self.render()
-        obs = select(encode(self._world.state, self.observation, self._n_obstacles), 0)
-        return obs, float(reward[0]), terminated, truncated, info
+        return obs, reward, terminated, truncated, info
 
     def render(self):
         if self.render_mode is None:

@@ -103,6 +103,34 @@ def encode(state: CrowdState, kind: str, n_obstacles: int = 0) -> np.ndarray | d
     return out
 
 
+def encode_one(state: CrowdState, kind: str, n_obstacles: int = 0) -> np.ndarray | dict[str, np.ndarray]:
+    """``select(encode(state, kind, n_obstacles), 0)`` for a one-slot state, in two numpy calls instead of ~20.
+
+    The single env's step pays numpy's per-call cost for every array built, so this
+    casts straight from the state's arrays into the float32 layout (the same rounding).
+    """
+    f32 = np.float32
+    humans = np.concatenate(
+        (state.human_pos[0], state.human_vel[0], state.human_radius[0][:, None]), axis=1, dtype=f32, casting="same_kind"
+    )
+    robot = (
+        state.robot_pos[0],
+        state.robot_vel[0],
+        state.robot_radius,
+        state.robot_goal[0],
+        state.robot_v_pref,
+        state.robot_theta,
+    )
+    if kind == FLAT:
+        return np.concatenate((*robot, humans.ravel()), dtype=f32, casting="same_kind")
+    out = {"robot": np.concatenate(robot, dtype=f32, casting="same_kind"), "humans": humans}
+    out["mask"] = np.ones(humans.shape[0], dtype=f32)
+    if n_obstacles:
+        rows, mask = state.obstacle_entities(n_obstacles)
+        out["obstacles"], out["obstacle_mask"] = rows[0].astype(f32), mask[0].astype(f32)
+    return out
+
+
 def encode_arrays(robot: np.ndarray, humans: np.ndarray, kind: str) -> np.ndarray | dict[str, np.ndarray]:
     """:func:`encode` from robot full states (B, 9) and human observable states (B, N, 5).
 

@@ -17,11 +17,15 @@ reward. A timeout is a truncation, not an absorbing state, so Phi keeps its valu
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import TypeVar
+
 import numpy as np
 
 from crowdplan.config import RewardConfig
 
 TERMS = ("collision", "success", "discomfort", "timeout", "shaping")
+Term = TypeVar("Term", np.ndarray, float)
 
 
 def reward_terms(
@@ -46,12 +50,7 @@ def reward_terms(
     collision = np.asarray(collision, dtype=bool)
     success = np.asarray(reached_goal, dtype=bool) & ~collision
     close = ~collision & ~success & (d < discomfort_dist_m)
-    if cfg.discomfort_form == "cadrl":
-        penalty = -0.1 + d / 2.0
-    elif cfg.discomfort_form == "crowdnav":
-        penalty = (d - discomfort_dist_m) * 0.5 * time_step_s
-    else:
-        penalty = np.zeros_like(d)
+    penalty = discomfort_penalty(cfg.discomfort_form, d, discomfort_dist_m, time_step_s)
     return {
         "collision": np.where(collision, cfg.collision, 0.0),
         "success": np.where(success, cfg.success, 0.0),
@@ -59,6 +58,41 @@ def reward_terms(
         "timeout": np.where(np.asarray(timeout, dtype=bool), cfg.timeout, 0.0),
         "shaping": shaping_term(cfg, goal_dist_m, next_goal_dist_m, collision | success, discount, d.shape),
     }
+
+
+def one_step_terms(
+    cfg: RewardConfig,
+    min_separation_m: float,
+    collision: bool,
+    reached_goal: bool,
+    timeout: bool,
+    discomfort_dist_m: float,
+    time_step_s: float,
+    shaping: float = 0.0,
+) -> dict[str, float]:
+    """:func:`reward_terms` of one episode on Python floats (the single env's step; no numpy per-call cost).
+
+    The same arithmetic gives the same doubles; ``shaping`` is the term :func:`shaping_term` computed.
+    """
+    success = reached_goal and not collision
+    close = not collision and not success and min_separation_m < discomfort_dist_m
+    penalty = discomfort_penalty(cfg.discomfort_form, min_separation_m, discomfort_dist_m, time_step_s)
+    return {
+        "collision": float(cfg.collision) if collision else 0.0,
+        "success": float(cfg.success) if success else 0.0,
+        "discomfort": float(penalty) if close else 0.0,
+        "timeout": float(cfg.timeout) if timeout else 0.0,
+        "shaping": shaping,
+    }
+
+
+def discomfort_penalty(form: str, d, discomfort_dist_m: float, time_step_s: float):
+    """The discomfort term at surface gap ``d`` (a float or an array), before the check that d is close."""
+    if form == "cadrl":
+        return -0.1 + d / 2.0
+    if form == "crowdnav":
+        return (d - discomfort_dist_m) * 0.5 * time_step_s
+    return 0.0
 
 
 def shaping_term(cfg: RewardConfig, goal_dist_m, next_goal_dist_m, terminated, discount, shape) -> np.ndarray:
@@ -78,9 +112,9 @@ def goal_distance(robot_pos: np.ndarray, robot_goal: np.ndarray) -> np.ndarray:
     return np.hypot(delta[..., 0], delta[..., 1])
 
 
-def total_reward(terms: dict[str, np.ndarray]) -> np.ndarray:
-    """Sum of the named terms."""
-    return sum(terms[k] for k in TERMS)
+def total_reward(terms: Mapping[str, Term]) -> Term:
+    """Sum of the named terms (arrays, or the floats of :func:`one_step_terms`), in :data:`TERMS` order."""
+    return sum(terms[k] for k in TERMS)  # type: ignore[return-value]  # starts at int 0; adding a term keeps its type
 
 
 def step_discount(cfg: RewardConfig, time_step_s: float, v_pref: float | np.ndarray) -> np.ndarray:

@@ -6,14 +6,11 @@ then events are detected over the whole step (closest approach, so nothing
 tunnels). Rewards are not computed here: see :mod:`crowdplan.envs.rewards`.
 
 A one-slot world (the Gymnasium env's) takes a plain-Python path through the
-same arithmetic, because numpy's per-call overhead dominates at B = 1; both
-paths give bit-identical episodes (tests/sim/test_determinism.py).
+same arithmetic (:mod:`crowdplan.sim.one_slot`), because numpy's per-call overhead
+dominates at B = 1; both paths give bit-identical episodes (tests/sim/test_determinism.py).
 """
 
 from __future__ import annotations
-
-import math
-from itertools import chain
 
 import numpy as np
 
@@ -21,13 +18,11 @@ from crowdplan.config import OrcaConfig, SimConfig, WorldConfig
 from crowdplan.errors import CrowdplanError
 from crowdplan.sim.crowd import MixedHumans
 from crowdplan.sim.geometry import min_separation
-from crowdplan.sim.humans import OrcaHumans, make_humans
+from crowdplan.sim.humans import make_humans
 from crowdplan.sim.kinematics import turn_violation
 from crowdplan.sim.obstacles import sweep_distance
+from crowdplan.sim.one_slot import SPEED_TOLERANCE, step_one_slot
 from crowdplan.sim.state import CrowdState, EpisodeSpec, StepEvents
-
-# A velocity may exceed v_pref by this relative amount (float32 ORCA output) before it is an error.
-SPEED_TOLERANCE = 1e-4
 
 _add_reduce = np.add.reduce
 _sqrt = np.sqrt
@@ -202,91 +197,13 @@ class CrowdWorld:
         )
 
     def _step_one(self, robot_vel: np.ndarray) -> StepEvents:
-        """:meth:`step` for a running one-slot world (the Gymnasium env's), on Python floats.
-
-        At B = 1 numpy's per-call overhead is most of the cost, so this performs the
-        batched path's arithmetic operation for operation on Python floats (IEEE
-        doubles, as in numpy; ``arctan2`` stays numpy's). Its episodes are
-        bit-identical to the batched path's, which the tests check.
-        """
-        s, dt, n = self.state, self._dt, self.n_humans
-        vel = self._as_velocity_array(robot_vel)
-        ((vx, vy),) = vel.tolist()
-        speed = math.sqrt(vx * vx + vy * vy)
-        v_pref = float(s.robot_v_pref[0])
-        if not speed <= v_pref:  # also NaN
-            if speed <= v_pref * (1.0 + SPEED_TOLERANCE) + 1e-9:  # float excess: clip as _clip_velocities does
-                scale = v_pref / max(speed, 1e-12)
-                vx, vy = vx * scale, vy * scale
-                vel = np.array([[vx, vy]])
-                speed = math.sqrt(vx * vx + vy * vy)
-            else:  # not finite or too fast: the batched check raises the error
-                vel, speeds = self._clip_velocities(vel, np.array([speed]))
-                ((vx, vy),) = vel.tolist()
-                speed = float(speeds[0])
-        if self._turn_limit is not None:
-            self._check_turns(vel)
-        ((rx, ry),) = s.robot_pos.tolist()
-        ((gx, gy),) = s.robot_goal.tolist()
-        robot_radius = float(s.robot_radius[0])
-        human_pos = s.human_pos[0].tolist()
-        human_radius = s.human_radius[0].tolist()
-
-        # Humans choose velocities from the state at the start of the step.
-        if n == 0:
-            human_vel = []
-        elif isinstance(self._humans, OrcaHumans):
-            pref = []
-            goals, v_prefs = s.human_goal[0].tolist(), s.human_v_pref[0].tolist()
-            for (px, py), (hgx, hgy), v_pref in zip(human_pos, goals, v_prefs, strict=True):
-                dx, dy = hgx - px, hgy - py  # geometry.preferred_velocity
-                dist = math.sqrt(dx * dx + dy * dy)
-                scale = (dist if dist < v_pref else v_pref) / dist if dist > 1e-9 else 0.0
-                pref.append((dx * scale, dy * scale))
-            human_vel = self._humans.step_slot(0, [rx, ry], s.robot_vel[0].tolist(), pref)
-        else:
-            human_vel = self._humans.velocities(s, ~self.done, True)[0].tolist()
-
-        # Closest approach over the step (geometry.min_separation), then constant-velocity moves.
-        dmin = math.inf
-        new_pos = []
-        for (px, py), (hvx, hvy), radius in zip(human_pos, human_vel, human_radius, strict=True):
-            qx, qy = rx - px, ry - py
-            wx, wy = vx - hvx, vy - hvy
-            speed_sq = wx * wx + wy * wy
-            t = 0.0
-            if speed_sq > 0.0:
-                t = -((qx * wx + qy * wy) / speed_sq)
-                t = 0.0 if t < 0.0 else (dt if t > dt else t)  # clip to [0, dt]
-            nx, ny = qx + wx * t, qy + wy * t
-            gap = math.sqrt(nx * nx + ny * ny) - robot_radius - radius
-            if gap < dmin:
-                dmin = gap
-            new_pos += (px + hvx * dt, py + hvy * dt)  # flat: numpy builds arrays fastest from flat lists
-
-        old_pos = s.robot_pos
-        rx, ry = rx + vx * dt, ry + vy * dt
-        s.robot_pos = np.array([[rx, ry]])
-        s.robot_vel = vel
-        s.robot_theta = np.arctan2(vel[:, 1], vel[:, 0]) if speed > 1e-9 else s.robot_theta.copy()
-        s.human_pos = np.array(new_pos, dtype=np.float64).reshape(1, n, 2)
-        s.human_vel = np.fromiter(chain.from_iterable(human_vel), np.float64, 2 * n).reshape(1, n, 2)
-        self.steps = self.steps + 1
-        s.time_s = self.steps * dt
-
-        dx, dy = rx - gx, ry - gy
-        collision = dmin < 0.0
-        wall_gap = None
-        if s.obstacle_mask.shape[1]:
-            wall_gap = self._obstacle_gaps(old_pos, np.array([True]))
-            collision = collision or bool(wall_gap[0] < 0.0)
-        reached = not collision and math.sqrt(dx * dx + dy * dy) < robot_radius
-        timeout = not (collision or reached) and int(self.steps[0]) >= self._max_steps
-        self.done = np.array([collision or reached or timeout])
+        """:meth:`step` for a running one-slot world (the Gymnasium env's), on Python floats."""
+        ((vx, vy),) = self._as_velocity_array(robot_vel).tolist()
+        e = step_one_slot(self, vx, vy)
         return StepEvents(
-            min_separation_m=np.array([dmin]),
-            collision=np.array([collision]),
-            reached_goal=np.array([reached]),
-            timeout=np.array([timeout]),
-            obstacle_gap_m=wall_gap,
+            min_separation_m=np.array([e.min_separation_m]),
+            collision=np.array([e.collision]),
+            reached_goal=np.array([e.reached_goal]),
+            timeout=np.array([e.timeout]),
+            obstacle_gap_m=e.obstacle_gap_m,
         )
