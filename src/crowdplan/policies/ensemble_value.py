@@ -67,7 +67,8 @@ class EnsembleMLP(MLP):
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             if acts is not None:
                 acts.append(h)
-            h = h @ w[m] + b[m]
+            h = h @ w[m]
+            h += b[m]  # in place, as in mlp.py
             if i < last:
                 np.maximum(h, 0.0, out=h)
         return h[:, 0]

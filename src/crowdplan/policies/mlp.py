@@ -19,6 +19,11 @@ class ShapeError(KeyError):
         return str(self.args[0]) if self.args else "shape mismatch"
 
 
+# Bias and ReLU are applied in place throughout: the values are the same, but each fresh array of
+# a few hundred kB is new memory that the kernel must fault in, and at DVL's sizes (81-810 rows)
+# that cost as much as the matrix product (SARL's decision took 1.8x as long with fresh arrays).
+
+
 def dense_forward(
     weights: list[np.ndarray], biases: list[np.ndarray], h: np.ndarray, last_relu: bool
 ) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -26,9 +31,10 @@ def dense_forward(
     acts = [h]
     last = len(weights) - 1
     for i, (w, b) in enumerate(zip(weights, biases, strict=True)):
-        h = h @ w + b
+        h = h @ w
+        h += b  # in place: the same sums without a fresh (M, d_out) array (see below)
         if i < last or last_relu:
-            h = np.maximum(h, 0.0)
+            np.maximum(h, 0.0, out=h)
         acts.append(h)
     return h, acts
 
@@ -140,7 +146,8 @@ class MLP(NumpyRegressor):
         h = h.reshape(-1, self.input_dim)
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            h = h @ w + b
+            h = h @ w
+            h += b
             if i < last:
                 np.maximum(h, 0.0, out=h)
         return h.reshape(shape)
