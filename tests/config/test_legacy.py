@@ -13,6 +13,7 @@ store_exploratory = true
 exploratory_target = "observed"
 parallel_episodes = 1
 weight_average_episodes = 0
+member_threads = 2
 {mirror}
 [a2cmp]
 il_optimizer = "sgd"

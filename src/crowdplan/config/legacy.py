@@ -30,6 +30,8 @@ REMOVED: dict[str, tuple[Callable[[Any], bool], str]] = {
     "dvl.weight_average_episodes": (lambda v: v == 0, f"removed ({_TRIED}); dvl.ensemble averages instead"),
     "dvl.rl_optimizer": (lambda v: v == "sgd", f"removed ({_TRIED}); DVL trains with SGD, see dvl.momentum"),
     "dvl.parallel_episodes": (lambda v: v == 1, "removed; DVL collects one episode between updates"),
+    # Any thread count gave bit-identical results, so every stored value is today's behaviour.
+    "dvl.member_threads": (lambda v: True, f"removed ({_TRIED}); the members run one after another"),
     "a2cmp.il_optimizer": (lambda v: v == "sgd", f"removed ({_TRIED}); imitation uses SGD with momentum 0.9"),
     "a2cmp.dagger_rounds": (lambda v: v == 0, f"removed ({_TRIED})"),
     "a2cmp.dagger_episodes": (lambda v: True, f"removed ({_TRIED})"),  # unused when dagger_rounds = 0

@@ -90,7 +90,6 @@ BUDGETS: dict[str, tuple[float, float]] = {
     "lr": (0.0, 100.0),
     "momentum": (0.0, 1.0),
     "ensemble": (1, 64),
-    "member_threads": (1, 64),
     "batches_per_episode": (0, 100_000),
     "minibatches_per_episode": (0, 100_000),
     "target_update_episodes": (1, MAX_EPISODES),

@@ -21,7 +21,6 @@ class DVLConfig:
     value_net: str = "mlp"  # mlp: CADRL's MLP on all N humans | attention: SARL's attention pooling (issue 6)
     heading_feature: bool = True  # feed the robot's heading; CrowdNav zeroes it for holonomic robots
     ensemble: int = 3  # MLP value: the mean of K MLPs trained side by side; SARL: one; the paper: 1
-    member_threads: int = 1  # threads that compute the ensemble's members side by side; same numbers
     slot_order: str = "decision"  # decision: one human-to-slot map for all candidates | candidate: each its own
     action_frame: str = "world"  # goal: headings laid out from the goal direction | world: from the x axis
     il_episodes: int = 3000
@@ -70,7 +69,6 @@ class DVLConfig:
         _choice(self.value_net, "dvl.value_net", ("mlp", "attention"))
         _choice(self.slot_order, "dvl.slot_order", ("decision", "candidate"))
         _check(self.ensemble >= 1, "dvl.ensemble", "must be at least 1")
-        _check(self.member_threads >= 1, "dvl.member_threads", "must be at least 1")
         _choice(self.mirror, "dvl.mirror", ("off", "decide", "train"))
 
     @property

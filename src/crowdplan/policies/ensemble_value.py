@@ -7,31 +7,15 @@ independent initialisations and minibatches shrinks the error that is not shared
 by about sqrt(K) at K times the arithmetic, done as one stacked numpy pass.
 
 Weights are stacked: layer i is (K, fan_in, fan_out), its bias (K, fan_out).
-
-``threads`` > 1 runs the members side by side in a thread pool (numpy's matrix
-products release the GIL), to use a second core. Each member does exactly the
-same operations in the same order either way, so values, gradients and trained
-weights are bit-identical to ``threads = 1``.
+The members run one after another (a thread per member was measured as no gain:
+docs/paper-choices.md, "Tried, not adopted").
 """
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 
 from crowdplan.policies.mlp import MLP, init_dense
-
-_POOLS: dict[tuple[int, int], ThreadPoolExecutor] = {}  # (process, thread count) -> pool, shared by every ensemble
-
-
-def _pool(threads: int) -> ThreadPoolExecutor:
-    """The pool of this process: a forked child inherits its parent's pools without their threads."""
-    key = (os.getpid(), threads)
-    if key not in _POOLS:
-        _POOLS[key] = ThreadPoolExecutor(threads, thread_name_prefix="crowdplan-ensemble")
-    return _POOLS[key]
 
 
 class EnsembleMLP(MLP):
@@ -51,13 +35,6 @@ class EnsembleMLP(MLP):
         self.weights = [np.stack([w[i] for w, _ in inits]) for i in range(n_layers)]
         self.biases = [np.stack([b[i] for _, b in inits]) for i in range(n_layers)]
         self._momentum = None
-        self.threads = 1  # members computed side by side in this many threads (same numbers)
-
-    def _each_member(self, fn) -> list:
-        """[fn(0), ..., fn(K - 1)], in member order; in a thread pool when ``threads`` > 1."""
-        if self.threads <= 1 or self.members == 1:
-            return [fn(m) for m in range(self.members)]
-        return list(_pool(min(self.threads, self.members)).map(fn, range(self.members)))
 
     # Members run one after another as plain 2-D matrix products: numpy's stacked (K, M, d)
     # matmul with a transposed operand was about 1.3-1.7x slower here at these sizes.
@@ -77,10 +54,10 @@ class EnsembleMLP(MLP):
         """Each member's value: (K, ...) for inputs (..., d), or (K, B) for per-member inputs (K, B, d)."""
         x = np.asarray(x, dtype=np.float32)
         if x.ndim == 3 and x.shape[0] == self.members:
-            return np.stack(self._each_member(lambda m: self._member_forward(m, x[m])))
+            return np.stack([self._member_forward(m, x[m]) for m in range(self.members)])
         shape = x.shape[:-1]
         rows = x.reshape(-1, self.input_dim)
-        out = np.stack(self._each_member(lambda m: self._member_forward(m, rows)))
+        out = np.stack([self._member_forward(m, rows) for m in range(self.members)])
         return out.reshape(self.members, *shape)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
@@ -109,7 +86,7 @@ class EnsembleMLP(MLP):
             return float(err @ err)
 
         sq = 0.0
-        for part in self._each_member(member):  # summed in member order, as one thread does
-            sq += part
+        for m in range(k):  # summed in member order
+            sq += member(m)
         # The sum of the members' losses, so each member steps exactly as it would alone.
         return sq / x.shape[1] / k, grads

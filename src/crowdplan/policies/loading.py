@@ -31,9 +31,7 @@ def build_value_net(dc: DVLConfig, input_dim: int, rng: np.random.Generator, arc
     if dc.ensemble > 1:  # SARL's attention value above is always one network
         from crowdplan.policies.ensemble_value import EnsembleMLP
 
-        net = EnsembleMLP(input_dim, dc.hidden_sizes, dc.ensemble, rng)
-        net.threads = dc.member_threads
-        return net
+        return EnsembleMLP(input_dim, dc.hidden_sizes, dc.ensemble, rng)
     return MLP(input_dim, dc.hidden_sizes, rng)
 
 
