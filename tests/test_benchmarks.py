@@ -4,6 +4,8 @@ import runpy
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_sgd.py"
 
 
@@ -31,3 +33,16 @@ def test_bench_training_quick_prints_one_row_per_algorithm_with_crowdnav_beside(
         assert min(il, act, learn) > 0.0 and abs(total - act - learn) < 2e-3
         assert float(r[6]) > 0.0
     assert rows[1][5] == "CADRL 0.78-0.90 s" and rows[2][7].startswith("SARL 43-69 ms")
+
+
+GYM_STEP = BENCH.parent / "bench_gym_step.py"
+
+
+def test_bench_gym_step_quick_prints_the_env_and_the_world_side_by_side(capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", [str(GYM_STEP), "--quick", "--repeats", "1"])
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(GYM_STEP), run_name="__main__")
+    assert done.value.code == 0
+    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    assert [r[0] for r in rows[1:]] == ["| gym.make env.step", "| CrowdWorld.step alone"]
+    assert all(float(r[1]) > 0.0 for r in rows[1:])
