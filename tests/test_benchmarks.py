@@ -84,3 +84,16 @@ def test_bench_suite_times_each_cell_and_the_total(capsys, monkeypatch):
     rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
     assert [r[0] for r in rows[1:]] == ["| circle-orca-5-visible", "| room-sf-5", "| total (best of 1)"]
     assert float(rows[-1][1].rstrip(" |")) >= float(rows[1][1].rstrip(" |")) > 0.0
+
+
+GYM_STEP = BENCH.parent / "bench_gym_step.py"
+
+
+def test_bench_gym_step_quick_prints_the_env_and_the_world_side_by_side(capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", [str(GYM_STEP), "--quick", "--repeats", "1"])
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(GYM_STEP), run_name="__main__")
+    assert done.value.code == 0
+    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    assert [r[0] for r in rows[1:]] == ["| gym.make env.step", "| CrowdWorld.step alone"]
+    assert all(float(r[1]) > 0.0 for r in rows[1:])
