@@ -148,7 +148,7 @@ def aggregate_task(payload: dict, *merged: dict) -> dict:
     from crowdplan.evaluation.aggregate import write_results
 
     js, md = write_results([payload["root"]], payload["root"])
-    out = {"results_json": str(js), "results_md": str(md)}
+    out: dict[str, str | list[str]] = {"results_json": str(js), "results_md": str(md)}
     if payload.get("summaries"):
         from crowdplan.evaluation.aggregate import write_table_summaries
 

@@ -55,7 +55,7 @@ def step_one_slot(world: CrowdWorld, vx: float, vy: float) -> SlotEvents:
             speed = float(speeds[0])
     vel = np.array([[vx, vy]])  # a fresh array, so the state never aliases the caller's
     if world._turn_limit is not None:
-        world._check_turns(vel)
+        world._check_turns(vel, world._turn_limit)
     ((rx, ry),) = s.robot_pos.tolist()
     ((gx, gy),) = s.robot_goal.tolist()
     robot_radius = float(s.robot_radius[0])

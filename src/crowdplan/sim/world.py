@@ -18,7 +18,7 @@ from crowdplan.config import OrcaConfig, SimConfig, WorldConfig
 from crowdplan.errors import CrowdplanError
 from crowdplan.sim.crowd import MixedHumans
 from crowdplan.sim.geometry import min_separation
-from crowdplan.sim.humans import make_humans
+from crowdplan.sim.humans import ConstantVelocityHumans, OrcaHumans, make_humans
 from crowdplan.sim.kinematics import turn_violation
 from crowdplan.sim.obstacles import sweep_distance
 from crowdplan.sim.one_slot import SPEED_TOLERANCE, step_one_slot
@@ -57,6 +57,7 @@ class CrowdWorld:
         self.n_humans = sim_cfg.n_humans
         self.state = CrowdState.empty(batch_size, sim_cfg.n_humans)
         self.done = np.ones(batch_size, dtype=bool)  # a slot is done until reset
+        self._humans: OrcaHumans | ConstantVelocityHumans | MixedHumans
         if world_cfg is None or world_cfg.is_default:
             self._humans = make_humans(sim_cfg, self.orca_cfg, batch_size)
         else:
@@ -107,12 +108,12 @@ class CrowdWorld:
         if not (speed <= self.state.robot_v_pref).all():  # usually finite and within v_pref: nothing to clip
             vel, speed = self._clip_velocities(vel, speed)
         if self._turn_limit is not None:
-            self._check_turns(vel)
+            self._check_turns(vel, self._turn_limit)
         return vel, speed
 
-    def _check_turns(self, vel: np.ndarray) -> None:
+    def _check_turns(self, vel: np.ndarray, limit: float) -> None:
         """A unicycle robot cannot be asked to turn faster than its limit."""
-        excess = np.where(self.done, 0.0, turn_violation(vel, self.state.robot_theta, self._turn_limit))
+        excess = np.where(self.done, 0.0, turn_violation(vel, self.state.robot_theta, limit))
         if np.any(excess > 0):
             b = int(np.flatnonzero(excess > 0)[0])
             raise ActionError(
