@@ -8,14 +8,14 @@
 PPO from scratch on the paper's sparse reward and world-frame observation learns to stand
 still; the paper's methods start from demonstrations instead (``crowdplan train``). What makes
 PPO reach the goal is the robot-centred observation (actions in the goal frame), progress
-shaping and a collision penalty above the shaping a collision collects. Measured after 303k
-steps: 0.804 success on the 500 test cases, below the 0.9 target; the curve and the trials are
-in docs/learning-from-scratch.md:
+shaping and a collision penalty above the shaping a collision collects. Measured with the
+command below (one seed, 2M steps, 14 min): 0.954 success on the 500 test cases; the curve and
+the trials are in docs/learning-from-scratch.md:
 
-    python examples/train_ppo_sb3.py --timesteps 300000 --n-envs 16 --observation robot_centric \
+    python examples/train_ppo_sb3.py --timesteps 2000000 --n-envs 16 --observation robot_centric \
         --batch-size 256 --n-steps 512 --set reward.shaping=progress --set reward.collision=-1 \
-        --log-dir runs/ppo --eval-every 50000 --out runs/ppo/model.zip   # curve.jsonl, progress.csv, summary.json
-    python examples/train_ppo_sb3.py --init runs/ppo/model.zip --timesteps 2000000 ...  # go on, same flags
+        --log-dir runs/ppo --eval-every 100000 --out runs/ppo/model.zip   # curve.jsonl, progress.csv, summary.json
+    python examples/train_ppo_sb3.py --init runs/ppo/model.zip --timesteps 1000000 ...  # go on, same flags
 
 The discount is the paper's, gamma ** (dt * v_pref) per step, so returns are comparable
 with crowdplan's (and the shaping's discount matches PPO's). See docs/learning-from-scratch.md.

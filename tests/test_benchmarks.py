@@ -50,7 +50,9 @@ def test_bench_sweep_times_both_ways_and_compares_their_summaries(tmp_path, caps
     assert "serial run 1:" in out and "ray run 1:" in out
     row = [line for line in out.splitlines() if line.startswith("| ") and "workers" not in line][-1].split(" | ")
     serial, ray, ratio = float(row[2]), float(row[3]), float(row[4])
-    assert serial > 0 and ray > 0 and abs(ratio - ray / serial) < 0.01 and row[5] == "True |"
+    assert serial > 0 and ray > 0 and row[5] == "True |"
+    half = 0.05  # the times are printed to 0.1 s, the ratio from the unrounded times
+    assert (ray - half) / (serial + half) - 0.01 <= ratio <= (ray + half) / (serial - half) + 0.01
 
 
 PPO_CURVES = BENCH.parent / "ppo_curves.py"
