@@ -85,7 +85,7 @@ def test_bench_suite_times_each_cell_and_the_total(capsys, monkeypatch):
     runpy.run_path(str(SUITE_BENCH), run_name="__main__")
     rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
     assert [r[0] for r in rows[1:]] == ["| circle-orca-5-visible", "| room-sf-5", "| total (best of 1)"]
-    assert float(rows[-1][1].rstrip(" |")) >= float(rows[1][1].rstrip(" |")) > 0.0
+    assert float(rows[-1][1].rstrip(" |")) >= float(rows[1][1].rstrip(" |")) >= 0.0  # 0.1 s resolution
 
 
 GYM_STEP = BENCH.parent / "bench_gym_step.py"
