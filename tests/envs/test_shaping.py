@@ -115,18 +115,3 @@ def test_vector_env_gives_the_single_env_shaping():
         _, r1, *_ = single.step(FULL_SPEED_EAST)
         _, r2, _, _, info = envs.step(np.array([FULL_SPEED_EAST, FULL_SPEED_EAST]))
         assert r2.tolist() == [r1, r1] and info["reward_terms"]["shaping"][0] != 0.0
-
-
-def test_approach_shaping_pays_the_metres_gained_and_nothing_for_standing_still():
-    """``reward.shaping = "approach"``: coef * (d - d') each step, so an episode sums to coef * (d_0 - d_T)."""
-    cfg, recs = _records(["reward.shaping=approach", "reward.shaping_coef=0.3", "sim.time_limit_s=4"], n=6)
-    for rec in recs:
-        dist = np.hypot(*(rec.robot[:, [T.R_GX, T.R_GY]] - rec.robot[:, [T.R_PX, T.R_PY]]).T)
-        np.testing.assert_allclose(rec.reward_terms["shaping"], 0.3 * (dist[:-1] - dist[1:]), atol=1e-9)
-    env = CrowdNavEnv(config=load_config(overrides=["reward.shaping=approach"]), phase="test")
-    env.reset(options={"case": 0})
-    _, reward, *_, info = env.step(0)  # stop
-    assert info["reward_terms"]["shaping"] == 0.0 and reward == info["reward_terms"]["discomfort"]
-    progress = CrowdNavEnv(config=load_config(overrides=["reward.shaping=progress"]), phase="test")
-    progress.reset(options={"case": 0})
-    assert progress.step(0)[-1]["reward_terms"]["shaping"] > 0.0  # the invariant form pays a standing robot

@@ -108,12 +108,11 @@ class RewardConfig:
     discomfort_form: str = "crowdnav"  # crowdnav: (d - 0.2) * 0.5 * dt ; cadrl: -0.1 + d/2 ; none
     discount: float = 0.9  # gamma, applied as gamma ** (dt * v_pref) per step
     shaping: str = "none"  # none (the paper) | progress: + gamma_step Phi(s') - Phi(s), Phi = -coef * goal distance
-    # | approach: + coef * (metres gained towards the goal), not policy-invariant
-    shaping_coef: float = 0.1  # progress/approach shaping: reward per metre to the goal
+    shaping_coef: float = 0.1  # progress shaping: reward per metre to the goal
 
     def __post_init__(self) -> None:
         _choice(self.discomfort_form, "reward.discomfort_form", ("cadrl", "crowdnav", "none"))
-        _choice(self.shaping, "reward.shaping", ("none", "progress", "approach"))
+        _choice(self.shaping, "reward.shaping", ("none", "progress"))
         _check(
             math.isfinite(self.shaping_coef) and self.shaping_coef >= 0, "reward.shaping_coef", "must be finite, >= 0"
         )

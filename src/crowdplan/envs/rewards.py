@@ -13,11 +13,6 @@ goal and Phi = 0 after a collision or the goal (absorbing states). Discounted ov
 episode F telescopes to gamma^T Phi(s_T) - Phi(s_0), so every policy's return moves by
 the same amount from a given start and the optimal policies are those of the paper's
 reward. A timeout is a truncation, not an absorbing state, so Phi keeps its value there.
-
-``reward.shaping = "approach"`` adds coef * (d - d'), the metres gained towards the goal
-in the step, undiscounted and also on the last step (CrowdNav++'s potential reward). It
-is not policy-invariant: it pays approach even on the way into a collision, but it pays
-a standing robot nothing, where "progress" pays it coef * d * (1 - gamma_step) per step.
 """
 
 from __future__ import annotations
@@ -101,17 +96,11 @@ def discomfort_penalty(form: str, d, discomfort_dist_m: float, time_step_s: floa
 
 
 def shaping_term(cfg: RewardConfig, goal_dist_m, next_goal_dist_m, terminated, discount, shape) -> np.ndarray:
-    """F = gamma_step Phi(s') - Phi(s), Phi(s) = -coef * goal distance, Phi = 0 once terminated; zeros when off.
-
-    ``"approach"``: coef * (d - d') instead.
-    """
+    """F = gamma_step Phi(s') - Phi(s), Phi(s) = -coef * goal distance, Phi = 0 once terminated; zeros when off."""
     if cfg.shaping == "none":
         return np.zeros(shape)
     if goal_dist_m is None or next_goal_dist_m is None or discount is None:
         raise ValueError(f"reward.shaping={cfg.shaping!r} needs goal_dist_m, next_goal_dist_m and discount")
-    if cfg.shaping == "approach":
-        gained = np.asarray(goal_dist_m, dtype=float) - np.asarray(next_goal_dist_m, dtype=float)
-        return np.broadcast_to(cfg.shaping_coef * gained, shape).copy()
     phi = -cfg.shaping_coef * np.asarray(goal_dist_m, dtype=float)
     phi_next = np.where(terminated, 0.0, -cfg.shaping_coef * np.asarray(next_goal_dist_m, dtype=float))
     return np.broadcast_to(np.asarray(discount, dtype=float) * phi_next - phi, shape).copy()
