@@ -141,7 +141,8 @@ def uninterrupted(tmp_path_factory):
 def test_killed_parent_takes_its_child_along_and_the_resume_is_bit_identical(tmp_path, uninterrupted):
     out = tmp_path / "killed"
     proc = _start(out, resume=False)
-    child = _kill_later(proc, random.Random(15).uniform(1.0, 4.0), "parent", out)
+    # Within 1.5 s of the child's start: an idle machine finishes the quick pipeline in a few seconds.
+    child = _kill_later(proc, random.Random(15).uniform(0.2, 1.5), "parent", out)
     assert proc.returncode == -signal.SIGKILL, "the kill came after the run finished: nothing was tested"
     assert child is not None and _wait_gone(child), "the ablation child outlived its killed parent"
     _finish(out)
@@ -192,7 +193,7 @@ def test_random_kills_of_parent_and_child_resume_bit_identically(tmp_path, unint
     rng = random.Random(100 + trial)
     out = tmp_path / "killed"
     proc = _start(out, resume=False)
-    _kill_later(proc, rng.uniform(0.5, 4.0), "parent", out)
+    _kill_later(proc, rng.uniform(0.2, 1.5), "parent", out)  # early enough for an idle machine
     assert proc.returncode == -signal.SIGKILL, "the first kill came after the run finished: nothing was tested"
     for _ in range(2):  # kill the resumes too, the parent or the child, at another moment
         proc = _start(out, resume=True)
