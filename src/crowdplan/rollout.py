@@ -136,12 +136,13 @@ def run_episodes(
         rows = np.flatnonzero(active)
         robot_all = world.state.robot_full()
         humans_all = world.state.humans_observable()
-        obstacles, shapes = None, None
+        obstacles, shapes, mask = None, None, None
         if n_obstacles:
-            obstacles = world.state.obstacle_entities(n_obstacles)[0][rows]
+            obstacles, mask = world.state.obstacle_entities(n_obstacles)
+            obstacles, mask = obstacles[rows], mask[rows]
         if cfg.world.has_obstacles:
             shapes = tuple(maps[slot] for slot in rows.tolist())
-        obs = Observation(robot_all[rows], humans_all[rows], dt, cfg.sim.turn_limit, obstacles, shapes)
+        obs = Observation(robot_all[rows], humans_all[rows], dt, cfg.sim.turn_limit, obstacles, shapes, mask)
         t0 = time.perf_counter()
         out = policy.act(obs, rng)
         if stats is not None:

@@ -85,10 +85,20 @@ def test_bad_types(overrides, fragment):
         (["seed=-3"], "seed: must be non-negative"),
         (["dvl.ensemble=0"], "dvl.ensemble: must be at least 1"),
         (["dvl.slot_order=random"], "dvl.slot_order: 'random' is not one of decision, candidate"),
+        (["a2cmp.mixture=all"], "a2cmp.mixture: 'all' is not one of none, suite"),
+        (["a2cmp.map_aware=true"], "a2cmp.map_aware: obstacle edges join the crowd, which only the attention"),
+        (
+            ["a2cmp.mixture=suite", "a2cmp.encoder=attention"],
+            "a2cmp.mixture: the suite's scenes have obstacles; set a2cmp.map_aware=true",
+        ),
+        (
+            ["a2cmp.mixture=suite", "a2cmp.encoder=attention", "a2cmp.map_aware=true"],
+            "a2cmp.mixture: imitation runs in one world; train the mixture from a2cmp.init_from=MODEL",
+        ),
     ],
 )
 def test_bad_ranges(overrides, expected):
-    assert one_line_error(overrides) == expected
+    assert one_line_error(overrides).startswith(expected)
 
 
 def test_sections_validate_when_built_directly():

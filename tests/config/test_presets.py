@@ -47,13 +47,13 @@ def test_table2_and_quick_presets_and_overrides_on_top():
     assert departures(load_config("table2")) == {"a2cmp.lr": 0.001, "a2cmp.entropy_coef": 0.01}
     quick = load_config("quick", ["dvl.rl_episodes=3"])
     assert quick.dvl.rl_episodes == 3 and quick.dvl.il_episodes == 40
-    assert preset_names() == ["paper", "quick", "table2"]
+    assert preset_names() == ["paper", "quick", "robust", "table2"]
 
 
 def test_an_unknown_preset_is_a_one_line_error_listing_the_presets(capsys):
     with pytest.raises(PresetError) as err:
         load_config("papr")
-    assert str(err.value) == "no config file or preset named 'papr'; presets: paper, quick, table2"
+    assert str(err.value) == "no config file or preset named 'papr'; presets: paper, quick, robust, table2"
     assert isinstance(err.value, CrowdplanError)
     assert main(["evaluate", "--config", "papr", "--episodes", "1"]) == 2
     assert capsys.readouterr().err == f"crowdplan: error: {err.value}\n"
@@ -65,3 +65,16 @@ def test_an_existing_file_wins_over_a_preset_of_the_same_name(tmp_path, monkeypa
     monkeypatch.chdir(tmp_path)
     (tmp_path / "paper").write_text("[sim]\nn_humans = 3\n")
     assert load_config("paper").sim.n_humans == 3 and load_config("paper").dvl.ensemble == 3
+
+
+def test_the_robust_preset_fine_tunes_the_shipped_attention_model_across_the_suite():
+    cfg = load_config("robust")
+    ac = cfg.a2cmp
+    assert (ac.encoder, ac.init_from, ac.map_aware, ac.mixture, ac.store_timeouts) == (
+        "attention",
+        "a2cmp_attention",
+        True,
+        "suite",
+        True,
+    )
+    assert cfg.reward.shaping == "progress"

@@ -77,3 +77,35 @@ def test_cli_writes_and_checks_the_page(tmp_path, capsys):
 def test_the_published_leaderboard_is_up_to_date():
     page = DOCS / "benchmark.md"
     assert page.read_text() == leaderboard_markdown(load_results(DOCS / "data" / "suite"))
+
+
+def test_seed_results_are_one_row_with_their_spread_and_fill_the_readme_block(tmp_path):
+    from crowdplan.evaluation.leaderboard import README_BEGIN, README_END, fill_readme
+
+    write(tmp_path, result("orca", 0.5, 0.5), result("robust-s0", 0.9, 0.8), result("robust-s2", 0.7, 0.6))
+    results = load_results(tmp_path)
+    assert [r["policy"] for r in results] == ["orca", "robust"]
+    text = leaderboard_markdown(results)
+    assert "| robust | **0.700 ± 0.141** |" in text  # mean and sample std of 0.8 and 0.6
+    assert "| 0.80 ± 0.14<br>(2 seeds) |" in text
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{README_BEGIN}\nold\n{README_END}\nrest\n")
+    filled = fill_readme(readme.read_text(), results)
+    assert filled.startswith("intro\n" + README_BEGIN) and filled.endswith(README_END + "\nrest\n")
+    assert "| robust | 2 | **0.700 ± 0.141** |" in filled and "old" not in filled
+    page = tmp_path / "board.md"
+    args = ["benchmark", "--table", str(tmp_path), "--md", str(page), "--readme", str(readme)]
+    assert main(args) == 0 and readme.read_text() == filled
+    assert main([*args, "--check"]) == 0
+    readme.write_text(f"{README_BEGIN}\nstale\n{README_END}\n")
+    assert main([*args, "--check"]) == 2
+    write(tmp_path, result("robust", 0.5, 0.5))
+    with pytest.raises(LeaderboardError, match="both a single result and seed results"):
+        load_results(tmp_path)
+
+
+def test_the_readme_means_are_up_to_date():
+    from crowdplan.evaluation.leaderboard import fill_readme
+
+    readme = DOCS.parent / "README.md"
+    assert readme.read_text() == fill_readme(readme.read_text(), load_results(DOCS / "data" / "suite"))

@@ -1,10 +1,11 @@
 import numpy as np
+import pytest
 import torch
 
 from crowdplan import types as T
 from crowdplan.envs.actions import ActionSet
 from crowdplan.policies.a2cmp import A2CMPPolicy
-from crowdplan.policies.attention import AttentionActorCritic
+from crowdplan.policies.attention import AttentionActorCritic, pad_entities
 from crowdplan.policies.base import Observation
 from crowdplan.policies.networks import build_network
 
@@ -23,7 +24,9 @@ def test_one_network_serves_every_crowd_size():
     torch.manual_seed(0)
     net = AttentionActorCritic()
     for n in (0, 1, 5, 20):
-        logits, value = net(torch.randn(4, T.ROBOT_DIM + T.HUMAN_DIM * n))
+        x = torch.randn(4, T.ROBOT_DIM + T.HUMAN_DIM * n)
+        x[:, T.ROBOT_DIM + T.H_RADIUS :: T.HUMAN_DIM] = x[:, T.ROBOT_DIM + T.H_RADIUS :: T.HUMAN_DIM].abs()  # real
+        logits, value = net(x)
         assert logits.shape == (4, 81) and value.shape == (4,)
         assert net.last_attention.shape == (4, n)
         if n:
@@ -74,3 +77,38 @@ def test_frozen_numpy_attention_matches_torch():
         np.testing.assert_allclose(v_frozen, v_live, atol=1e-5)
         if n:
             np.testing.assert_allclose(frozen.attention(obs), att_live, atol=1e-6)
+
+
+def test_padding_rows_change_nothing_in_torch_and_numpy():
+    """A state padded to a wider minibatch (mixed crowd sizes) gives the unpadded state's outputs."""
+    torch.manual_seed(4)
+    net = AttentionActorCritic()
+    fn = net.numpy_forward()
+    rng = np.random.default_rng(2)
+    for n in (1, 4):
+        x = rng.normal(size=(3, T.ROBOT_DIM + T.HUMAN_DIM * n)).astype(np.float32)
+        x[:, T.ROBOT_DIM + T.H_RADIUS :: T.HUMAN_DIM] = 0.3
+        wide = pad_entities(x, T.ROBOT_DIM + T.HUMAN_DIM * (n + 5))
+        assert wide.shape == (3, T.ROBOT_DIM + T.HUMAN_DIM * (n + 5))
+        with torch.no_grad():
+            a, b = net(torch.from_numpy(x)), net(torch.from_numpy(wide))
+        torch.testing.assert_close(b[0], a[0])
+        torch.testing.assert_close(b[1], a[1])
+        assert torch.all(net.last_attention[:, n:] == 0)
+        la, va, _ = fn(x)
+        lb, vb, alpha = fn(wide)
+        np.testing.assert_allclose(lb, la, rtol=1e-5, atol=1e-5)
+        np.testing.assert_allclose(vb, va, rtol=1e-5, atol=1e-5)
+        assert np.all(alpha[:, n:] == 0)
+    # a state of padding only pools nothing, as a crowd of none does
+    empty = pad_entities(np.zeros((2, T.ROBOT_DIM), np.float32), T.ROBOT_DIM + T.HUMAN_DIM * 3)
+    with torch.no_grad():
+        logits, value = net(torch.from_numpy(empty))
+        logits0, value0 = net(torch.zeros(2, T.ROBOT_DIM))
+    torch.testing.assert_close(logits, logits0)
+    assert np.all(np.isfinite(fn(empty)[0]))
+
+
+def test_pad_entities_refuses_a_width_that_is_not_whole_rows():
+    with pytest.raises(ValueError, match="cannot pad"):
+        pad_entities(np.zeros((1, T.ROBOT_DIM + 5)), T.ROBOT_DIM + 7)

@@ -103,3 +103,13 @@ def test_lambda_returns_span_one_step_td_to_monte_carlo():
     np.testing.assert_allclose(lambda_returns(r, v_next, done, g, 1.0), [0.9 * (-0.01 + 0.9), -0.01 + 0.9, 1.0])
     # lam = 0.5: G2 = 1; G1 = -0.01 + 0.9 (0.5 0.6 + 0.5 1) = 0.71; G0 = 0.9 (0.5 0.5 + 0.5 0.71) = 0.5445
     np.testing.assert_allclose(lambda_returns(r, v_next, done, g, 0.5), [0.5445, 0.71, 1.0])
+
+
+def test_lambda_returns_of_a_truncated_episode_bootstrap_from_its_last_next_value():
+    r = np.array([0.0, 0.5])
+    v_next = np.array([2.0, 3.0])  # V'(s_2) = 3: the episode stopped there, not at a terminal
+    done = np.array([0.0, 0.0])
+    g = np.array([0.9, 0.9])
+    # lam = 1: G1 = 0.5 + 0.9 * 3 = 3.2; G0 = 0.9 * 3.2 = 2.88
+    np.testing.assert_allclose(lambda_returns(r, v_next, done, g, 1.0), [2.88, 3.2])
+    np.testing.assert_allclose(lambda_returns(r, v_next, done, g, 0.0), td_targets(r, v_next, done, g))

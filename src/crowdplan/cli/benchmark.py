@@ -28,7 +28,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--label", help="name of the policy in the results and their file names (default: --policy)")
     p.add_argument("--table", metavar="DIR", help="write the leaderboard of the results in DIR; evaluate nothing")
     p.add_argument("--md", metavar="FILE", help="with --table: the Markdown file to write (default: print it)")
-    p.add_argument("--check", action="store_true", help="with --table --md: write nothing; fail if FILE is stale")
+    p.add_argument(
+        "--readme", metavar="FILE", help="with --table: also refresh FILE's <!-- benchmark:means --> block"
+    )
+    p.add_argument("--check", action="store_true", help="with --table --md: write nothing; fail if a file is stale")
     p.add_argument("--config", help="TOML file of settings the cells start from (defaults: the paper's)")
     p.add_argument(
         "--set",
@@ -56,22 +59,31 @@ def table(args: argparse.Namespace) -> int:
     """``--table``: the leaderboard of a folder of results."""
     from pathlib import Path
 
-    from crowdplan.evaluation.leaderboard import leaderboard_markdown, load_results
+    from crowdplan.evaluation.leaderboard import fill_readme, leaderboard_markdown, load_results
 
-    text = leaderboard_markdown(load_results(args.table))
+    results = load_results(args.table)
+    text = leaderboard_markdown(results)
     if not args.md:
-        if args.check:
-            raise CrowdplanError("--check needs --md FILE, the leaderboard file to compare")
+        if args.check or args.readme:
+            raise CrowdplanError("--check and --readme need --md FILE, the leaderboard file to write")
         print(text, end="")
         return 0
-    md = Path(args.md)
+    targets = {Path(args.md): text}
+    if args.readme:
+        readme = Path(args.readme)
+        if not readme.is_file():
+            raise CrowdplanError(f"--readme {str(readme)!r} does not exist; name the README to refresh")
+        targets[readme] = fill_readme(readme.read_text(), results)
+    stale = [p for p, t in targets.items() if not p.is_file() or p.read_text() != t]
     if args.check:
-        if not md.is_file() or md.read_text() != text:
-            raise CrowdplanError(f"{md} is out of date with {args.table!r}; run `crowdplan benchmark --table ...`")
+        if stale:
+            names = ", ".join(str(p) for p in stale)
+            raise CrowdplanError(f"{names} out of date with {args.table!r}; run `crowdplan benchmark --table ...`")
         return 0
-    md.parent.mkdir(parents=True, exist_ok=True)
-    md.write_text(text)
-    print(f"wrote {md}")
+    for path in stale:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(targets[path])
+        print(f"wrote {path}")
     return 0
 
 

@@ -109,6 +109,9 @@ class A2CMPConfig:
     policy_loss: str = "ratio"  # ratio: -min(pi/mu, clip) A, bounded on replayed data | log: Eq. 25 literally
     ratio_clip: float = 2.0  # truncation of pi/mu in the ratio loss
     normalize_advantage: bool = True  # standardise A per minibatch (common A2C practice, not in the paper)
+    store_timeouts: bool = False  # also store timeouts, the last value bootstrapped; the paper: goal or collision
+    map_aware: bool = False  # act among obstacles: route subgoals, obstacle edges as entities, no heading (attention)
+    mixture: str = "none"  # none: this config's world | suite: each episode in a benchmark-suite cell, radii 0.3-0.5 m
     validation_every: int = 1000
     validation_cases: int = 100
     checkpoint_every: int = 500
@@ -128,6 +131,22 @@ class A2CMPConfig:
             self.encoder == "mlp" or self.frame == "robot_centric",
             "a2cmp.encoder",
             "the attention encoder reads the robot-centred joint state; set a2cmp.frame=robot_centric",
+        )
+        _choice(self.mixture, "a2cmp.mixture", ("none", "suite"))
+        _check(
+            not self.map_aware or self.encoder == "attention",
+            "a2cmp.map_aware",
+            "obstacle edges join the crowd, which only the attention encoder reads; set a2cmp.encoder=attention",
+        )
+        _check(
+            self.mixture == "none" or self.map_aware,
+            "a2cmp.mixture",
+            "the suite's scenes have obstacles; set a2cmp.map_aware=true",
+        )
+        _check(
+            self.mixture == "none" or bool(self.init_from) or not self.imitation,
+            "a2cmp.mixture",
+            "imitation runs in one world; train the mixture from a2cmp.init_from=MODEL or with a2cmp.imitation=false",
         )
         _check(self.ratio_clip > 0, "a2cmp.ratio_clip", "must be positive")
         _check(0.0 <= self.td_lambda <= 1.0, "a2cmp.td_lambda", "must lie in [0, 1]")

@@ -86,10 +86,10 @@ def select_cells(names: str | None) -> list[str]:
     return [n for n in CELLS if n in wanted]
 
 
-def cell_config(base: Config, cell: str) -> Config:
-    """The user's config with a cell's overrides (the user's ``[world]`` is replaced by the cell's)."""
+def cell_config(base: Config, cell: str, extra: tuple[str, ...] = ()) -> Config:
+    """The user's config with a cell's overrides, then ``extra`` (the user's ``[world]`` is replaced by the cell's)."""
     data = config_to_dict(dataclasses.replace(base, world=type(base.world)()))
-    return config_from_dict(apply_overrides(data, CELLS[cell]))
+    return config_from_dict(apply_overrides(data, (*CELLS[cell], *extra)))
 
 
 def describe(cfg: Config) -> dict:

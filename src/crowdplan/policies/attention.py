@@ -24,6 +24,20 @@ from torch import nn
 from crowdplan import types as T
 from crowdplan.policies.networks import numpy_linear
 
+PAD_RADIUS = -1.0  # radius of a padding row: a minibatch of mixed crowd sizes pads each state to one width
+
+
+def pad_entities(x: np.ndarray, width: int) -> np.ndarray:
+    """Flat joint states (..., 9 + 5N) padded to ``width`` values with rows the attention ignores."""
+    missing = width - x.shape[-1]
+    if missing < 0 or missing % T.HUMAN_DIM:
+        raise ValueError(f"cannot pad a joint state of {x.shape[-1]} values to {width}")
+    if not missing:
+        return x
+    pad = np.zeros((*x.shape[:-1], missing // T.HUMAN_DIM, T.HUMAN_DIM), dtype=x.dtype)
+    pad[..., T.H_RADIUS] = PAD_RADIUS
+    return np.concatenate([x, pad.reshape(*x.shape[:-1], missing)], axis=-1)
+
 
 def _mlp(sizes: tuple[int, ...], last_relu: bool) -> nn.Sequential:
     layers: list[nn.Module] = []
@@ -85,8 +99,15 @@ class AttentionActorCritic(nn.Module):
             dist = torch.linalg.vector_norm(humans[..., T.H_PX : T.H_PY + 1], dim=-1, keepdim=True)
             pair = torch.cat([robot[:, None, :].expand(-1, n, -1), humans, dist], dim=-1)
             e = self.embed(pair)  # (B, N, E)
-            crowd = e.mean(dim=1, keepdim=True).expand_as(e)
-            alpha = torch.softmax(self.score(torch.cat([e, crowd], dim=-1)).squeeze(-1), dim=-1)  # (B, N)
+            valid = humans[..., T.H_RADIUS] >= 0  # padding rows (PAD_RADIUS) of a mixed-size minibatch
+            if bool(valid.all()):
+                crowd = e.mean(dim=1, keepdim=True).expand_as(e)
+                alpha = torch.softmax(self.score(torch.cat([e, crowd], dim=-1)).squeeze(-1), dim=-1)  # (B, N)
+            else:
+                w = valid.to(e.dtype)[..., None]
+                crowd = ((e * w).sum(dim=1, keepdim=True) / w.sum(dim=1, keepdim=True).clamp(min=1.0)).expand_as(e)
+                score = self.score(torch.cat([e, crowd], dim=-1)).squeeze(-1).masked_fill(~valid, float("-inf"))
+                alpha = torch.nan_to_num(torch.softmax(score, dim=-1))  # a row of padding only pools nothing
             pooled = (alpha[..., None] * self.feature(e)).sum(dim=1)
             self.last_attention = alpha.detach()
         z = torch.relu(self.linear2(torch.relu(self.linear1(torch.cat([robot, pooled], dim=-1)))))
@@ -131,11 +152,18 @@ class AttentionActorCritic(nn.Module):
                 robots = np.broadcast_to(robot[:, None, :], (x.shape[0], n, T.ROBOT_DIM))
                 pair = np.concatenate([robots, humans, dist], -1)
                 e = run(embed, pair)
-                crowd = np.broadcast_to(e.mean(axis=1, keepdims=True), e.shape)
+                valid = humans[..., T.H_RADIUS] >= 0
+                if valid.all():
+                    crowd = np.broadcast_to(e.mean(axis=1, keepdims=True), e.shape)
+                else:
+                    w = valid[..., None].astype(np.float32)
+                    mean = (e * w).sum(axis=1, keepdims=True) / np.maximum(w.sum(axis=1, keepdims=True), 1.0)
+                    crowd = np.broadcast_to(mean, e.shape)
                 logit = run(score, np.concatenate([e, crowd], -1))[..., 0]
-                logit = logit - logit.max(axis=1, keepdims=True)
+                logit = np.where(valid, logit, -np.inf)
+                logit = logit - np.maximum(logit.max(axis=1, keepdims=True), -1e30)
                 alpha = np.exp(logit)
-                alpha /= alpha.sum(axis=1, keepdims=True)
+                alpha /= np.maximum(alpha.sum(axis=1, keepdims=True), 1e-30)
                 pooled = (alpha[..., None] * run(feature, e)).sum(axis=1)
             (w1, b1), (w2, b2), (wa, ba), (wc, bc) = head
             z = np.maximum(np.maximum(np.concatenate([robot, pooled], -1) @ w1 + b1, 0.0) @ w2 + b2, 0.0)

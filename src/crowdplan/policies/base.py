@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -20,11 +21,12 @@ class Observation:
         obstacles: in scenes with static obstacles, the robot's nearest obstacle edges as static
             entities (B, K, 5) in the human layout, zero rows past each scene's edges
             (:meth:`crowdplan.sim.CrowdState.obstacle_entities`, docs/world.md); None in open scenes.
-            No learned policy reads them yet.
+            :class:`~crowdplan.policies.map_aware.MapAware` hands them to a learned policy.
         obstacle_shapes: in scenes with static obstacles, each episode's whole static map: its
             obstacles as ``(V, 2)`` vertex arrays (two vertices a segment, more a counter-clockwise
             polygon), as the scene drew them; None in open scenes. A robot is assumed to know the
             map; the ORCA robot plans its route on it and hands it to RVO2 (docs/world.md).
+        obstacle_mask: (B, K), 1 where a row of ``obstacles`` is a real edge; None with ``obstacles``.
     """
 
     robot: np.ndarray
@@ -33,6 +35,7 @@ class Observation:
     max_turn_rad: float | None = None
     obstacles: np.ndarray | None = None
     obstacle_shapes: tuple[tuple[np.ndarray, ...], ...] | None = None
+    obstacle_mask: np.ndarray | None = None
 
     @property
     def batch_size(self) -> int:
@@ -40,10 +43,13 @@ class Observation:
 
     def select(self, rows: np.ndarray) -> Observation:
         obstacles = None if self.obstacles is None else self.obstacles[rows]
+        mask = None if self.obstacle_mask is None else self.obstacle_mask[rows]
         shapes = None
         if self.obstacle_shapes is not None:  # index like the arrays (integer rows or a boolean mask)
             shapes = tuple(self.obstacle_shapes[i] for i in np.arange(self.batch_size)[rows].tolist())
-        return Observation(self.robot[rows], self.humans[rows], self.time_step_s, self.max_turn_rad, obstacles, shapes)
+        return Observation(
+            self.robot[rows], self.humans[rows], self.time_step_s, self.max_turn_rad, obstacles, shapes, mask
+        )
 
 
 @dataclass
@@ -79,7 +85,7 @@ def nearest_humans(obs: Observation, n: int) -> Observation:
         return obs
     order = nearest_first(obs.robot, obs.humans)[:, :n]
     humans = np.take_along_axis(obs.humans, order[..., None], axis=1)
-    return Observation(obs.robot, humans, obs.time_step_s, obs.max_turn_rad, obs.obstacles, obs.obstacle_shapes)
+    return dataclasses.replace(obs, humans=humans)
 
 
 @runtime_checkable

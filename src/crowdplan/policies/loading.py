@@ -93,7 +93,12 @@ def load_policy(
         policy = A2CMPPolicy(
             net.eval(), actions, cfg.a2cmp.frame, mode=mode, name=name or kind, crowd=crowd, checkpoint_meta=meta
         )
-        return policy.freeze()
+        policy = policy.freeze()
+        if cfg.a2cmp.map_aware:  # trained through MapAware: it must act through it too
+            from crowdplan.policies.map_aware import MapAware
+
+            return MapAware(policy)
+        return policy
     except (KeyError, RuntimeError) as err:
         raise CheckpointError(
             f"checkpoint {str(path)!r} does not match the {kind} network: {str(err).splitlines()[0]}"

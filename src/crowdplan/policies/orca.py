@@ -23,11 +23,8 @@ from crowdplan.config import OrcaConfig
 from crowdplan.policies.base import Observation, PolicyOutput
 from crowdplan.sim.geometry import preferred_velocity
 from crowdplan.sim.kinematics import limit_turn
-from crowdplan.sim.obstacles import segments_of
 from crowdplan.sim.orca import one_step_velocities
-from crowdplan.sim.routes import RouteGraph
-
-_GRAPHS_KEPT = 64  # route graphs cached per (map, radius): a map's graph is built once, not every step
+from crowdplan.sim.routes import RouteCache
 
 
 class OrcaPolicy:
@@ -41,7 +38,7 @@ class OrcaPolicy:
 
     def __init__(self, cfg: OrcaConfig | None = None) -> None:
         self.cfg = cfg or OrcaConfig()
-        self._graphs: dict[tuple[bytes, float], RouteGraph] = {}  # a cache of a pure function of the map
+        self._routes = RouteCache()  # a map's route graph is built once, not every step
 
     def _waypoint_preference(self, robot: np.ndarray, shapes: tuple[np.ndarray, ...]) -> np.ndarray:
         """Preferred velocity (2,) toward the next waypoint of a shortest route round the obstacles.
@@ -52,13 +49,7 @@ class OrcaPolicy:
         """
         pos, goal, v_pref = robot[T.R_PX : T.R_PY + 1], robot[T.R_GX : T.R_GY + 1], robot[T.R_VPREF]
         radius = float(robot[T.R_RADIUS]) + self.cfg.robot_safety_space_m
-        key = (b"".join(np.ascontiguousarray(v, dtype=float).tobytes() + b"|" for v in shapes), radius)
-        graph = self._graphs.get(key)
-        if graph is None:
-            if len(self._graphs) >= _GRAPHS_KEPT:
-                self._graphs.clear()
-            graph = self._graphs[key] = RouteGraph(shapes, segments_of(shapes), radius)
-        route = graph.route(pos, goal)
+        route = self._routes.graph(shapes, radius).route(pos, goal)
         if route is None or len(route) == 1:
             return preferred_velocity(pos, goal, v_pref)
         delta = route[0] - pos

@@ -7,7 +7,7 @@ from pathlib import Path
 from crowdplan.config import Config
 from crowdplan.errors import CrowdplanError
 
-POLICY_NAMES = ("orca", "dvl", "sarl", "a2cmp", "a2cmp_attention", "straight")
+POLICY_NAMES = ("orca", "dvl", "sarl", "a2cmp", "a2cmp_attention", "a2cmp_robust", "straight")
 
 
 def make_policy(
@@ -43,7 +43,7 @@ def make_policy(
         from crowdplan.policies.straight import StraightLinePolicy
 
         return StraightLinePolicy()
-    if name in ("dvl", "sarl", "a2cmp", "a2cmp_attention"):
+    if name in ("dvl", "sarl", "a2cmp", "a2cmp_attention", "a2cmp_robust"):
         from crowdplan.policies.loading import load_policy
 
         kind = "dvl" if name in ("dvl", "sarl") else "a2cmp"
@@ -68,6 +68,7 @@ def shipped_weights(name: str, cfg: Config) -> Path:
         how = {
             "sarl": "crowdplan train dvl --set dvl.value_net=attention",
             "a2cmp_attention": "crowdplan train a2cmp --set a2cmp.encoder=attention",
+            "a2cmp_robust": "crowdplan train a2cmp --config robust",
         }.get(name, f"crowdplan train {name}")
         robot = " --unicycle" if cfg.sim.kinematics == "unicycle" else ""
         raise CrowdplanError(

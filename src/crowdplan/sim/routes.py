@@ -18,7 +18,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from crowdplan.sim.obstacles import clearance, sweep_distance
+from crowdplan.sim.obstacles import clearance, segments_of, sweep_distance
 
 NODE_OFFSET_M = 0.15  # extra distance beyond the radius at which corner nodes are placed
 PATH_MARGIN_M = 0.02  # extra clearance a straight leg keeps from every edge
@@ -75,6 +75,28 @@ class RouteGraph:
             path.append(points[k])
             k = previous[k]
         return np.asarray(path[::-1])
+
+
+class RouteCache:
+    """Route graphs of the maps a planner meets, built once per (map, radius).
+
+    Building a graph takes ~0.1 s and a map's graph never changes, so planners that
+    replan every step (the ORCA robot, :class:`~crowdplan.policies.map_aware.MapAware`)
+    look it up here; the cache is cleared when it holds ``kept`` graphs.
+    """
+
+    def __init__(self, kept: int = 64) -> None:
+        self.kept = kept
+        self._graphs: dict[tuple[bytes, float], RouteGraph] = {}
+
+    def graph(self, shapes: Sequence[np.ndarray], radius: float) -> RouteGraph:
+        key = (b"".join(np.ascontiguousarray(v, dtype=float).tobytes() + b"|" for v in shapes), float(radius))
+        graph = self._graphs.get(key)
+        if graph is None:
+            if len(self._graphs) >= self.kept:
+                self._graphs.clear()
+            graph = self._graphs[key] = RouteGraph(shapes, segments_of(shapes), radius)
+        return graph
 
 
 def _dijkstra(weights: np.ndarray, source: int) -> np.ndarray:

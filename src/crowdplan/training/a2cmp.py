@@ -15,6 +15,12 @@ Algorithm 3 runs (the episode loop, lines 5 and 28, is
 - lines 16-26, :meth:`A2CMPTrainer.optimise`: N minibatches of L;
   A = V(s) - V'(s) (Eq. 21); theta' minimises L_pi + lambda L_v (Eq. 26).
 - line 27, :meth:`A2CMPTrainer.sync`: theta <- theta' every K episodes.
+
+With ``a2cmp.map_aware`` the networks act through
+:class:`~crowdplan.policies.map_aware.MapAware` and learn from what it showed
+them (route subgoal, obstacle edges as entities), each state padded to one width
+so that minibatches of mixed crowd sizes stack; ``a2cmp.mixture = "suite"`` draws
+each episode in a cell of the benchmark suite (:mod:`crowdplan.training.mixture`).
 """
 
 from __future__ import annotations
@@ -30,10 +36,13 @@ import torch
 from crowdplan.config import Config
 from crowdplan.config.loader import to_toml
 from crowdplan.envs.actions import ActionSet
+from crowdplan.envs.observation import n_observed_obstacles
 from crowdplan.errors import CrowdplanError
 from crowdplan.policies.a2cmp import A2CMPPolicy
+from crowdplan.policies.attention import pad_entities
 from crowdplan.policies.base import ActionValuePolicy, Policy
 from crowdplan.policies.features import joint_state
+from crowdplan.policies.map_aware import MapAware
 from crowdplan.policies.networks import ActorCriticNet, build_network
 from crowdplan.rollout import Case, EpisodeRecord, run_episodes
 from crowdplan.training import checkpoint as ckpt
@@ -54,8 +63,9 @@ from crowdplan.training.imitation import (
 from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import a2cmp_losses, lambda_returns
 from crowdplan.training.memory import ReplayMemory
+from crowdplan.training.mixture import Mixture
 from crowdplan.training.warm_start import copy_warm_start, warm_start_source
-from crowdplan.types import joint_state_dim
+from crowdplan.types import Outcome, joint_state_dim
 
 
 class A2CMPTrainer(TrainingLoop):
@@ -81,7 +91,14 @@ class A2CMPTrainer(TrainingLoop):
         self.progress = progress
         setup_threads(cfg.seed)
         self.actions = ActionSet(cfg.actions, cfg.sim)
-        d = joint_state_dim(cfg.sim.n_humans)
+        self.mixture = Mixture(cfg) if self.ac.mixture == "suite" else None
+        if self.mixture is not None:
+            d = joint_state_dim(self.mixture.entities)
+        elif self.ac.map_aware:
+            d = joint_state_dim(cfg.sim.n_humans + n_observed_obstacles(cfg.world))
+        else:
+            d = joint_state_dim(cfg.sim.n_humans)
+        self.width = d  # every stored state is padded to this many values
         self.learner = build_network(self.ac.encoder, d, self.actions.n, self.ac.hidden_sizes)  # theta', theta'_v
         self.behaviour = copy.deepcopy(self.learner)  # theta, theta_v
         self.optimizer: torch.optim.Optimizer
@@ -115,8 +132,13 @@ class A2CMPTrainer(TrainingLoop):
     def _encode(self, robot, humans):
         return joint_state(robot, humans, self.ac.frame)
 
-    def policy(self, mode: str = "greedy", net: ActorCriticNet | None = None) -> A2CMPPolicy:
-        return A2CMPPolicy(net or self.learner, self.actions, self.ac.frame, mode=mode)
+    def policy(self, mode: str = "greedy", net: ActorCriticNet | None = None) -> Policy:
+        inner = A2CMPPolicy(net or self.learner, self.actions, self.ac.frame, mode=mode)
+        return MapAware(inner) if self.ac.map_aware else inner
+
+    def episode_config(self) -> Config:
+        """The world of the coming RL episode: this config's, or a suite cell's."""
+        return self.cfg if self.mixture is None else self.mixture.configs[self.mixture.pick(self.episode)]
 
     def teacher_view(self) -> Policy:
         """The teacher acting over the actor's own action labels, when it can (a DVL can).
@@ -148,7 +170,8 @@ class A2CMPTrainer(TrainingLoop):
         # Labels come from the teacher's velocities, expressed in the actor's action frame.
         regret = self.ac.il_regret_coef > 0  # teacher_view() made sure the teacher has action values then
         q = teacher.action_values if regret and isinstance(teacher, ActionValuePolicy) else None
-        data = demonstration_arrays(recs, self._encode, cfg, label=self.policy().labels, action_values=q)
+        actor = A2CMPPolicy(self.learner, self.actions, self.ac.frame)  # imitation runs in one world, unwrapped
+        data = demonstration_arrays(recs, self._encode, cfg, label=actor.labels, action_values=q)
         hist = imitate_actor_critic(
             self.learner,
             data,
@@ -174,24 +197,51 @@ class A2CMPTrainer(TrainingLoop):
     def act(self) -> EpisodeRecord:
         """Algorithm 3 lines 6-11: one training episode of theta sampling its actions from pi."""
         acting = self.policy("sample", self.behaviour)
-        return run_episodes(self.cfg, acting, [Case("train", self.episode, self.stream)], self.rng)[0]
+        cfg = self.episode_config()
+        return run_episodes(cfg, acting, [Case("train", self.episode, self.stream)], self.rng)[0]
 
     def store(self, rec: EpisodeRecord) -> None:
-        """Algorithm 3 lines 12-13: only a qualified episode enters E, with Eq. 19 targets from theta'_v now."""
-        if not qualified(rec):
+        """Algorithm 3 lines 12-13: only a qualified episode enters E, with Eq. 19 targets from theta'_v now.
+
+        ``a2cmp.store_timeouts`` keeps timed-out episodes too: a timeout truncates the
+        episode, so its last target bootstraps from the value of the state it stopped in.
+        """
+        timeout = rec.outcome == Outcome.TIMEOUT
+        if not (qualified(rec) or (timeout and self.ac.store_timeouts)):
             return
-        tr = transitions(rec, self._encode, self.cfg)
+        tr = self._transitions(rec)
+        mu = rec.extras["action_probs"][np.arange(rec.steps), rec.action_index]
+        steps = len(tr["state"])
+        if not steps:
+            return
         with torch.no_grad():
             _, v_next = self.learner(torch.from_numpy(tr["next_state"]))
         target = lambda_returns(tr["reward"], v_next.numpy(), tr["done"], tr["discount"], self.ac.td_lambda)
         # mu(a|s): the probability the acting network gave each action (for the ratio loss).
-        mu = rec.extras["action_probs"][np.arange(rec.steps), rec.action_index]
         self.memory.push(
             state=tr["state"],
             action=tr["action"],
             target=target.astype(np.float32),
-            behaviour_prob=mu.astype(np.float32),
+            behaviour_prob=mu[:steps].astype(np.float32),
         )
+
+    def _transitions(self, rec: EpisodeRecord) -> dict[str, np.ndarray]:
+        """The episode's transitions in the states the network read.
+
+        Through MapAware those are the views it recorded at each decision. The state an
+        episode ends in was never shown, so a goal or collision (terminal, its value 0)
+        repeats the last view, and a timeout drops its last step, whose target would
+        bootstrap from that unseen state.
+        """
+        tr = transitions(rec, self._encode, self.cfg)
+        if not self.ac.map_aware:
+            return tr
+        seen = pad_entities(self._encode(rec.extras["seen_robot"], rec.extras["seen_humans"]), self.width)
+        tr["state"] = seen.astype(np.float32)
+        tr["next_state"] = np.concatenate([seen[1:], seen[-1:]]).astype(np.float32)
+        if rec.outcome == Outcome.TIMEOUT:
+            tr = {k: v[:-1] for k, v in tr.items()}
+        return tr
 
     def optimise(self) -> dict[str, float]:
         """Lines 16-26: N minibatches of L, Eqs. 21-26.
@@ -238,17 +288,23 @@ class A2CMPTrainer(TrainingLoop):
         """Algorithm 3 lines 6-26, one episode: act (lines 6-11), store (lines 12-13), learn (lines 16-26)."""
         rec = self.act()
         self.store(rec)
+        cell = {} if self.mixture is None else {"cell": self.mixture.names[self.mixture.pick(self.episode)]}
         losses = self.optimise()
         self.episode += 1
-        yield episode_metrics(rec, self.episode, self.cfg, **losses)
+        yield episode_metrics(rec, self.episode, self.cfg, **cell, **losses)
 
     def sync(self) -> None:
         """Algorithm 3 line 27, every ``a2cmp.sync_every_episodes`` episodes: theta <- theta'."""
         if self.episode % self.ac.sync_every_episodes == 0:
             self.behaviour.load_state_dict(self.learner.state_dict())
 
-    def greedy_policy(self) -> A2CMPPolicy:
+    def greedy_policy(self) -> Policy:
         return self.policy("greedy")
+
+    def validation_summary(self) -> dict:
+        if self.mixture is None:
+            return super().validation_summary()
+        return self.mixture.validate(self.greedy_policy(), self.ac.validation_cases)
 
     # -- checkpoints -------------------------------------------------------------------------
     def _save(self, which: str) -> None:

@@ -95,6 +95,10 @@ class TrainingLoop:
     def _save(self, which: str) -> None:
         raise NotImplementedError
 
+    def validation_summary(self) -> dict:
+        """Greedy validation of the current network (a trainer of several worlds validates in each)."""
+        return validate(self.cfg, self.greedy_policy(), self.schedule.validation_cases)
+
     # -- the phases ---------------------------------------------------------------------------
     def train(self) -> Path:
         """Run (or finish) every phase; returns the path of the best checkpoint. Releases the folder's lock."""
@@ -152,7 +156,7 @@ class TrainingLoop:
 
     def _validate(self, val_log: MetricsWriter) -> None:
         """Greedy validation; the best model so far (by mean return, then success) is kept."""
-        summary = validate(self.cfg, self.greedy_policy(), self.schedule.validation_cases)
+        summary = self.validation_summary()
         val_log.write({"episode": self.episode, **summary})
         val_log.flush()
         if better(summary, self.best):

@@ -26,10 +26,12 @@ def lambda_returns(rewards, next_values, dones, discounts, lam: float) -> np.nda
     """TD(lambda) targets of one episode: G_t = r_t + g_t ((1 - lam) V'(s_{t+1}) + lam G_{t+1}), 0 past a terminal.
 
     ``lam = 0`` is Eq. 19 (read at the next state), i.e. :func:`td_targets`; ``lam = 1`` is
-    the Monte-Carlo return of a finished episode. Arrays are (T,), in time order.
+    the Monte-Carlo return of a finished episode; a truncated one bootstraps from its last
+    next value. Arrays are (T,), in time order.
     """
     out = np.zeros(len(rewards))
-    acc = 0.0
+    # An episode cut short (a timeout: not terminal at its end) continues from V'(s_T).
+    acc = float(next_values[-1]) if len(rewards) and not dones[-1] else 0.0
     for t in range(len(rewards) - 1, -1, -1):
         live = 1.0 - float(dones[t])
         acc = rewards[t] + discounts[t] * live * ((1.0 - lam) * next_values[t] + lam * acc)

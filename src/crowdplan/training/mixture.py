@@ -1,0 +1,61 @@
+"""Training across the benchmark's worlds (``a2cmp.mixture = "suite"``): each episode in one suite cell.
+
+A planner trained in one world is judged in eighteen (docs/benchmark.md), so the
+robust planner trains in all of them: every RL episode is drawn in one cell of
+:data:`crowdplan.evaluation.benchmark.CELLS`, chosen at random, with the human
+radii of §IV.B (0.3-0.5 m; the groups cell keeps its own range). The cells'
+training cases come from the training stream, so they never repeat a test case.
+The choice of cell is a function of (seed, episode) alone: a resumed run draws
+the same cells, and no other stream of randomness moves.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from crowdplan.config import Config
+from crowdplan.envs.observation import n_observed_obstacles
+from crowdplan.evaluation.benchmark import CELLS, cell_config
+from crowdplan.evaluation.metrics import summarize
+from crowdplan.policies.base import Policy
+from crowdplan.rollout import cases_for, run_episodes
+
+TRAIN_RADII = "world.human_radius_range=[0.3,0.5]"  # §IV.B: humans of radius 0.3-0.5 m in training
+_SALT = 0x6D6978  # keeps the cell draws apart from every other stream of the seed
+
+
+class Mixture:
+    """The suite's cells as training worlds, and which one each episode uses."""
+
+    def __init__(self, cfg: Config) -> None:
+        self.names = list(CELLS)
+        self.configs = [
+            cell_config(cfg, c, () if any("human_radius_range" in o for o in CELLS[c]) else (TRAIN_RADII,))
+            for c in self.names
+        ]
+        self.seed = cfg.seed
+
+    @property
+    def entities(self) -> int:
+        """The most entities (humans and obstacle edges) any cell shows the network: the padded width."""
+        return max(c.sim.n_humans + n_observed_obstacles(c.world) for c in self.configs)
+
+    def pick(self, episode: int) -> int:
+        """The cell of RL episode ``episode`` (uniform over the cells)."""
+        return int(np.random.default_rng([self.seed, _SALT, episode]).integers(len(self.names)))
+
+    def validate(self, policy: Policy, n_cases: int) -> dict:
+        """Greedy validation over the cells, ``n_cases`` in all (at least one per cell); means over the cells."""
+        per = max(1, n_cases // len(self.names))
+        keys = ("success_rate", "collision_rate", "timeout_rate", "nav_time_s", "mean_return")
+        rows = []
+        for cfg in self.configs:
+            recs = run_episodes(cfg, policy, cases_for("val", per), np.random.default_rng(0), batch_size=per)
+            rows.append(summarize(recs, cfg.reward, cfg.sim.discomfort_dist_m))
+        return {k: _mean([r[k] for r in rows]) for k in keys}
+
+
+def _mean(values: list[float]) -> float:
+    """Mean over the cells that have the value (a cell with no success has no navigation time)."""
+    finite = [v for v in values if np.isfinite(v)]
+    return float(np.mean(finite)) if finite else float("nan")

@@ -1,0 +1,100 @@
+"""Training among obstacles and across the suite's worlds (a2cmp.map_aware, a2cmp.mixture, a2cmp.store_timeouts)."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from crowdplan import types as T
+from crowdplan.config import load_config
+from crowdplan.evaluation.benchmark import CELLS
+from crowdplan.policies.loading import load_policy
+from crowdplan.policies.map_aware import MapAware
+from crowdplan.training.a2cmp import A2CMPTrainer
+from crowdplan.training.mixture import Mixture
+from crowdplan.types import joint_state_dim
+
+A2_TINY = [
+    "a2cmp.rl_episodes=12",
+    "a2cmp.validation_every=6",
+    "a2cmp.validation_cases=3",
+    "a2cmp.checkpoint_every=4",
+    "a2cmp.memory_capacity=2000",
+]
+AWARE = [*A2_TINY, "a2cmp.encoder=attention", "a2cmp.map_aware=true", "a2cmp.imitation=false"]
+CORRIDOR = [*AWARE, "world.scene=corridor", "sim.n_humans=2"]
+
+
+def test_the_mixture_is_the_suite_with_training_radii_and_draws_cells_by_seed_and_episode():
+    mix = Mixture(load_config(overrides=["seed=3"]))
+    assert mix.names == list(CELLS)
+    radii = {n: c.world.human_radius_range for n, c in zip(mix.names, mix.configs, strict=True)}
+    assert radii.pop("circle-mix-groups-10") == (0.25, 0.4)  # the cell's own range
+    assert set(radii.values()) == {(0.3, 0.5)}
+    assert mix.entities == 20  # the 20-human crossing (obstacle scenes: at most 10 humans + 4 edges)
+    draws = [mix.pick(i) for i in range(600)]
+    same, other = Mixture(load_config(overrides=["seed=3"])), Mixture(load_config(overrides=["seed=4"]))
+    assert draws == [same.pick(i) for i in range(600)]
+    assert set(draws) == set(range(len(CELLS)))
+    assert draws != [other.pick(i) for i in range(600)]
+
+
+def test_a_map_aware_run_learns_from_what_the_network_saw_resumes_bit_identically_and_loads_wrapped(tmp_path):
+    cfg = load_config(overrides=CORRIDOR)
+    straight = A2CMPTrainer(cfg, tmp_path / "a", progress=False)
+    assert straight.width == joint_state_dim(2 + 4)  # two humans and four obstacle edges
+    straight.train()
+    killed = A2CMPTrainer(cfg, tmp_path / "b", progress=False)
+    optimise = killed.optimise
+
+    def dies_at_episode_6():
+        if killed.episode + 1 == 6:
+            raise KeyboardInterrupt
+        return optimise()
+
+    killed.optimise = dies_at_episode_6
+    with pytest.raises(KeyboardInterrupt):
+        killed.train()
+    resumed = A2CMPTrainer(cfg, tmp_path / "b", resume=True, progress=False)
+    resumed.train()
+    for p1, p2 in zip(straight.learner.parameters(), resumed.learner.parameters(), strict=True):
+        assert torch.equal(p1, p2)
+    policy = load_policy("a2cmp", tmp_path / "a")
+    assert isinstance(policy, MapAware)
+    # a stored state is the view the network acted on: its padding rows (radius < 0) fill no real slot
+    states = straight.memory.all()["state"]
+    radii = states[:, T.ROBOT_DIM + T.H_RADIUS :: T.HUMAN_DIM]
+    assert len(states) and np.all(radii >= 0)
+
+
+@pytest.mark.parametrize("aware", [False, True])
+def test_store_timeouts_keeps_a_timed_out_episode_truncated_not_terminal(tmp_path, aware):
+    over = CORRIDOR if aware else [*A2_TINY, "a2cmp.imitation=false"]
+    cfg = load_config(overrides=[*over, "a2cmp.store_timeouts=true"])
+    trainer = A2CMPTrainer(cfg, tmp_path, progress=False)
+    rec = trainer.act()
+    timeout = dataclasses.replace(rec, outcome=T.Outcome.TIMEOUT)
+    trainer.store(timeout)
+    # through MapAware the last step goes (its next state was never shown); otherwise it bootstraps from it
+    kept = rec.steps - 1 if aware else rec.steps
+    assert len(trainer.memory) == kept
+    tr = trainer._transitions(timeout)
+    assert not tr["done"].any()
+    with torch.no_grad():
+        last_value = float(trainer.learner(torch.from_numpy(tr["next_state"][-1:]))[1][0])
+    last = trainer.memory.all()["target"][kept - 1]
+    assert last == pytest.approx(tr["reward"][-1] + tr["discount"][-1] * last_value, rel=1e-5, abs=1e-6)
+
+
+def test_a_suite_mixture_run_draws_each_episode_in_a_cell_and_validates_in_every_cell(tmp_path):
+    cfg = load_config(
+        overrides=[*AWARE, "a2cmp.mixture=suite", "a2cmp.rl_episodes=3", f"a2cmp.validation_cases={len(CELLS)}"]
+    )
+    trainer = A2CMPTrainer(cfg, tmp_path / "mix", progress=False)
+    trainer.train()
+    rows = [json.loads(line) for line in (tmp_path / "mix" / "metrics.jsonl").read_text().splitlines()]
+    assert [r["cell"] for r in rows] == [trainer.mixture.names[trainer.mixture.pick(i)] for i in range(3)]
+    val = json.loads((tmp_path / "mix" / "validation.jsonl").read_text().splitlines()[0])
+    assert 0.0 <= val["success_rate"] <= 1.0 and np.isfinite(val["mean_return"])
