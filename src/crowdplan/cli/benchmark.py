@@ -28,9 +28,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--label", help="name of the policy in the results and their file names (default: --policy)")
     p.add_argument("--table", metavar="DIR", help="write the leaderboard of the results in DIR; evaluate nothing")
     p.add_argument("--md", metavar="FILE", help="with --table: the Markdown file to write (default: print it)")
-    p.add_argument(
-        "--readme", metavar="FILE", help="with --table: also refresh FILE's <!-- benchmark:means --> block"
-    )
+    p.add_argument("--readme", metavar="FILE", help="with --table: also refresh FILE's <!-- benchmark:means --> block")
     p.add_argument("--check", action="store_true", help="with --table --md: write nothing; fail if a file is stale")
     p.add_argument("--config", help="TOML file of settings the cells start from (defaults: the paper's)")
     p.add_argument(
