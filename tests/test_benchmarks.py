@@ -99,3 +99,14 @@ def test_bench_gym_step_quick_prints_the_env_and_the_world_side_by_side(capsys, 
     rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
     assert [r[0] for r in rows[1:]] == ["| gym.make env.step", "| CrowdWorld.step alone"]
     assert all(float(r[1]) > 0.0 for r in rows[1:])
+
+
+EDGES = BENCH.parent / "map_aware_edges.py"
+
+
+def test_map_aware_edges_prints_both_edge_forms_for_each_cell(capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", ["map_aware_edges.py", "--episodes", "1", "--cells", "corridor-sf-5"])
+    runpy.run_path(str(EDGES), run_name="__main__")
+    out = capsys.readouterr().out
+    assert "| cell | edge radius 0.0 m | edge radius 0.3 m |" in out
+    assert out.count("| corridor-sf-5 |") == 1
