@@ -60,7 +60,8 @@ def table(args: argparse.Namespace) -> int:
     from crowdplan.evaluation.leaderboard import fill_readme, leaderboard_markdown, load_results
 
     results = load_results(args.table)
-    text = leaderboard_markdown(results)
+    source = args.table.rstrip("/")
+    text = leaderboard_markdown(results, source, args.md) if args.md else leaderboard_markdown(results, source)
     if not args.md:
         if args.check or args.readme:
             raise CrowdplanError("--check and --readme need --md FILE, the leaderboard file to write")
