@@ -28,24 +28,20 @@ from __future__ import annotations
 import copy
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import torch
 
 from crowdplan.config import Config
-from crowdplan.config.loader import to_toml
 from crowdplan.envs.actions import ActionSet
-from crowdplan.envs.observation import n_observed_obstacles
 from crowdplan.errors import CrowdplanError
 from crowdplan.policies.a2cmp import A2CMPPolicy
-from crowdplan.policies.attention import pad_entities
 from crowdplan.policies.base import ActionValuePolicy, Policy
 from crowdplan.policies.features import joint_state
 from crowdplan.policies.map_aware import MapAware
 from crowdplan.policies.networks import ActorCriticNet, build_network
 from crowdplan.rollout import Case, EpisodeRecord, run_episodes
-from crowdplan.training import checkpoint as ckpt
+from crowdplan.training.a2cmp_state import load_state, save_state
 from crowdplan.training.common import (
     episode_metrics,
     progress_bar,
@@ -63,9 +59,9 @@ from crowdplan.training.imitation import (
 from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import a2cmp_losses, lambda_returns
 from crowdplan.training.memory import ReplayMemory
-from crowdplan.training.mixture import Mixture
+from crowdplan.training.mixture import Mixture, seen_transitions, state_width
 from crowdplan.training.warm_start import copy_warm_start, warm_start_source
-from crowdplan.types import Outcome, joint_state_dim
+from crowdplan.types import Outcome
 
 
 class A2CMPTrainer(TrainingLoop):
@@ -92,13 +88,7 @@ class A2CMPTrainer(TrainingLoop):
         setup_threads(cfg.seed)
         self.actions = ActionSet(cfg.actions, cfg.sim)
         self.mixture = Mixture(cfg) if self.ac.mixture == "suite" else None
-        if self.mixture is not None:
-            d = joint_state_dim(self.mixture.entities)
-        elif self.ac.map_aware:
-            d = joint_state_dim(cfg.sim.n_humans + n_observed_obstacles(cfg.world))
-        else:
-            d = joint_state_dim(cfg.sim.n_humans)
-        self.width = d  # every stored state is padded to this many values
+        self.width = d = state_width(cfg, self.mixture)  # every stored state is padded to this many values
         self.learner = build_network(self.ac.encoder, d, self.actions.n, self.ac.hidden_sizes)  # theta', theta'_v
         self.behaviour = copy.deepcopy(self.learner)  # theta, theta_v
         self.optimizer: torch.optim.Optimizer
@@ -226,22 +216,10 @@ class A2CMPTrainer(TrainingLoop):
         )
 
     def _transitions(self, rec: EpisodeRecord) -> dict[str, np.ndarray]:
-        """The episode's transitions in the states the network read.
-
-        Through MapAware those are the views it recorded at each decision. The state an
-        episode ends in was never shown, so a goal or collision (terminal, its value 0)
-        repeats the last view, and a timeout drops its last step, whose target would
-        bootstrap from that unseen state.
-        """
-        tr = transitions(rec, self._encode, self.cfg)
+        """The episode's transitions in the states the network read (through MapAware: its views)."""
         if not self.ac.map_aware:
-            return tr
-        seen = pad_entities(self._encode(rec.extras["seen_robot"], rec.extras["seen_humans"]), self.width)
-        tr["state"] = seen.astype(np.float32)
-        tr["next_state"] = np.concatenate([seen[1:], seen[-1:]]).astype(np.float32)
-        if rec.outcome == Outcome.TIMEOUT:
-            tr = {k: v[:-1] for k, v in tr.items()}
-        return tr
+            return transitions(rec, self._encode, self.cfg)
+        return seen_transitions(rec, self._encode, self.cfg, self.width)
 
     def optimise(self) -> dict[str, float]:
         """Lines 16-26: N minibatches of L, Eqs. 21-26.
@@ -306,43 +284,9 @@ class A2CMPTrainer(TrainingLoop):
             return super().validation_summary()
         return self.mixture.validate(self.greedy_policy(), self.ac.validation_cases)
 
-    # -- checkpoints -------------------------------------------------------------------------
+    # -- checkpoints (crowdplan.training.a2cmp_state) -------------------------------------------
     def _save(self, which: str) -> None:
-        tensors = ckpt.prefixed("model.", self.learner.state_dict())
-        meta: dict[str, Any] = {
-            "kind": "a2cmp",
-            "input_dim": self.learner.input_dim,
-            "hidden_sizes": list(self.learner.hidden_sizes),
-            "encoder": self.ac.encoder,
-            "architecture": self.learner.architecture(),  # None for Table 1's MLP
-            "config_toml": to_toml(self.cfg),
-            "episode": self.episode,
-            "stage": self.stage,
-            "best_validation": self.best,
-            "seed": self.cfg.seed,
-            "il_summary": self.il_summary,
-        }
-        if which == "last":
-            opt_t, opt_plain = ckpt.optimizer_to_tensors(self.optimizer, "optim.")
-            tensors.update(ckpt.prefixed("behaviour.", self.behaviour.state_dict()))
-            tensors.update(opt_t)
-            tensors.update(
-                {
-                    f"memory.{k}": torch.from_numpy(np.ascontiguousarray(v))
-                    for k, v in self.memory.state_arrays().items()
-                }
-            )
-            tensors["torch_rng"] = torch.get_rng_state()
-            meta.update({"optimizer": opt_plain, "rng": ckpt.rng_to_json(self.rng), "elapsed_s": self.elapsed_s})
-        ckpt.save_checkpoint(self.run_dir / "checkpoints" / f"{which}.safetensors", tensors, meta)
+        save_state(self, which)
 
     def _load(self, path: Path) -> None:
-        tensors, meta = ckpt.load_checkpoint(path, kind="a2cmp")
-        self.learner.load_state_dict(ckpt.unprefixed("model.", tensors))
-        self.behaviour.load_state_dict(ckpt.unprefixed("behaviour.", tensors))
-        ckpt.optimizer_from_tensors(self.optimizer, "optim.", tensors, meta["optimizer"])
-        self.memory.load_arrays({k: v.numpy() for k, v in ckpt.unprefixed("memory.", tensors).items()})
-        torch.set_rng_state(tensors["torch_rng"])
-        self.rng = ckpt.rng_from_json(meta["rng"])
-        self.episode, self.stage, self.best = meta["episode"], meta["stage"], meta["best_validation"]
-        self.elapsed_s, self.il_summary = meta.get("elapsed_s", 0.0), meta.get("il_summary")
+        load_state(self, path)

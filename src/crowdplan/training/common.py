@@ -43,16 +43,26 @@ def qualified(rec: EpisodeRecord) -> bool:
     return rec.outcome in (Outcome.SUCCESS, Outcome.COLLISION)
 
 
-def transitions(rec: EpisodeRecord, encode: Callable, cfg: Config) -> dict[str, np.ndarray]:
-    """(s, a, r, s', done, discount) arrays of one episode under a state encoding."""
+def transitions(
+    rec: EpisodeRecord, encode: Callable, cfg: Config, states: np.ndarray | None = None
+) -> dict[str, np.ndarray]:
+    """(s, a, r, s', done, discount) arrays of one episode under a state encoding.
+
+    ``states`` (T + 1, d), when given, are the encoded states themselves (what a wrapped
+    policy showed its network) and ``encode`` is not called.
+    """
     t = rec.steps
     done = np.zeros(t, dtype=np.float32)
     if rec.outcome in (Outcome.SUCCESS, Outcome.COLLISION):
         done[-1] = 1.0
     disc = step_discount(cfg.reward, rec.time_step_s, rec.robot[:-1, R_VPREF]).astype(np.float32)
+    if states is None:
+        state, next_state = encode(rec.robot[:-1], rec.humans[:-1]), encode(rec.robot[1:], rec.humans[1:])
+    else:
+        state, next_state = states[:-1], states[1:]
     return {
-        "state": encode(rec.robot[:-1], rec.humans[:-1]).astype(np.float32),
-        "next_state": encode(rec.robot[1:], rec.humans[1:]).astype(np.float32),
+        "state": state.astype(np.float32),
+        "next_state": next_state.astype(np.float32),
         "action": rec.action_index.astype(np.int64),
         "reward": rec.rewards.astype(np.float32),
         "done": done,

@@ -1,4 +1,4 @@
-"""Training across the benchmark's worlds (``a2cmp.mixture = "suite"``): each episode in one suite cell.
+"""Training among obstacles (``a2cmp.map_aware``) and across the benchmark's worlds (``a2cmp.mixture``).
 
 A planner trained in one world is judged in eighteen (docs/benchmark.md), so the
 robust planner trains in all of them: every RL episode is drawn in one cell of
@@ -7,9 +7,15 @@ radii of §IV.B (0.3-0.5 m; the groups cell keeps its own range). The cells'
 training cases come from the training stream, so they never repeat a test case.
 The choice of cell is a function of (seed, episode) alone: a resumed run draws
 the same cells, and no other stream of randomness moves.
+
+Through :class:`~crowdplan.policies.map_aware.MapAware` the network reads views, not
+raw states; they are stored padded to one width (:func:`state_width`), so that
+minibatches of mixed crowd sizes stack.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
@@ -17,8 +23,11 @@ from crowdplan.config import Config
 from crowdplan.envs.observation import n_observed_obstacles
 from crowdplan.evaluation.benchmark import CELLS, cell_config
 from crowdplan.evaluation.metrics import summarize
+from crowdplan.policies.attention import pad_entities
 from crowdplan.policies.base import Policy
-from crowdplan.rollout import cases_for, run_episodes
+from crowdplan.rollout import EpisodeRecord, cases_for, run_episodes
+from crowdplan.training.common import transitions
+from crowdplan.types import Outcome, joint_state_dim
 
 TRAIN_RADII = "world.human_radius_range=[0.3,0.5]"  # §IV.B: humans of radius 0.3-0.5 m in training
 _SALT = 0x6D6978  # keeps the cell draws apart from every other stream of the seed
@@ -59,3 +68,26 @@ def _mean(values: list[float]) -> float:
     """Mean over the cells that have the value (a cell with no success has no navigation time)."""
     finite = [v for v in values if np.isfinite(v)]
     return float(np.mean(finite)) if finite else float("nan")
+
+
+def state_width(cfg: Config, mixture: Mixture | None) -> int:
+    """Values per stored state: the joint state of the most entities any training world shows."""
+    if mixture is not None:
+        return joint_state_dim(mixture.entities)
+    if cfg.a2cmp.map_aware:
+        return joint_state_dim(cfg.sim.n_humans + n_observed_obstacles(cfg.world))
+    return joint_state_dim(cfg.sim.n_humans)
+
+
+def seen_transitions(rec: EpisodeRecord, encode: Callable, cfg: Config, width: int) -> dict[str, np.ndarray]:
+    """Transitions in the views MapAware recorded at each decision, padded to ``width`` values.
+
+    The state an episode ends in was never shown, so a goal or collision (terminal, its
+    value 0) repeats the last view, and a timeout drops its last step, whose target would
+    bootstrap from that unseen state.
+    """
+    seen = pad_entities(encode(rec.extras["seen_robot"], rec.extras["seen_humans"]), width)
+    tr = transitions(rec, encode, cfg, states=np.concatenate([seen, seen[-1:]]))
+    if rec.outcome == Outcome.TIMEOUT:
+        tr = {k: v[:-1] for k, v in tr.items()}
+    return tr
