@@ -110,3 +110,17 @@ def test_map_aware_edges_prints_both_edge_forms_for_each_cell(capsys, monkeypatc
     out = capsys.readouterr().out
     assert "| cell | edge radius 0.0 m | edge radius 0.3 m |" in out
     assert out.count("| corridor-sf-5 |") == 1
+
+
+CORES = BENCH.parent / "bench_cores.py"
+
+
+@pytest.mark.slow
+def test_bench_cores_times_each_workload_alone_and_in_pairs(capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", [str(CORES), "--seconds", "0.05", "--repeats", "1"])
+    runpy.run_path(str(CORES), run_name="__main__")
+    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")][1:]
+    assert [r[0] for r in rows] == ["| python", "| matmul", "| dvl step"]
+    for r in rows:
+        alone, pair, slowdown = float(r[1]), float(r[2]), float(r[3].rstrip(" |"))
+        assert alone > 0 and pair > 0 and abs(slowdown - pair / alone) < 0.1

@@ -176,10 +176,10 @@ class Pipeline:
         return make_policy(kind, self.cfg, self.out / model, mode=mode, label=name)
 
     def _stage_evaluate(self) -> None:
-        from crowdplan.evaluation.metrics import summarize
         from crowdplan.evaluation.runner import evaluate
         from crowdplan.evaluation.table import table3
         from crowdplan.records import save_records
+        from crowdplan.visualization.seed_files import PAPER_CASES, first_cases, write_table3_pages
 
         ev = self.out / "eval"
         ev.mkdir(exist_ok=True)
@@ -187,33 +187,16 @@ class Pipeline:
         for name in EVAL_POLICIES:
             result = evaluate(self.cfg, self._policy(name), self.episodes, "test", progress=self.progress)
             full[name] = result.summary
-            head = result.records[:100]
-            first100[name] = {
-                **summarize(head, self.cfg.reward, self.cfg.sim.discomfort_dist_m),
-                "decision_time_ms": result.summary["decision_time_ms"],
-            }
-            save_records(head, ev / f"records_{name}.npz", self.cfg)
+            first100[name] = first_cases(result.records, result.summary, self.cfg)
+            save_records(result.records[:PAPER_CASES], ev / f"records_{name}.npz", self.cfg)
         (ev / "summary.json").write_text(json.dumps(full, indent=2) + "\n")
-        (ev / "summary_100.json").write_text(json.dumps(first100, indent=2) + "\n")
-        text = (
-            f"## Test protocol, {self.episodes} cases\n\n{table3(full, markdown=True)}\n\n"
-            f"## First 100 test cases (the paper's count)\n\n{table3(first100, markdown=True)}\n"
-        )
-        (ev / "table3.md").write_text(text)
+        write_table3_pages(ev, full, first100, self.episodes)
         self._say("\n" + table3(full))
 
     def _stage_figures(self) -> None:
-        from crowdplan.records import load_records
-        from crowdplan.visualization.curves import plot_training_curves
-        from crowdplan.visualization.trajectories import trajectory_grid
+        from crowdplan.visualization.seed_files import write_figures
 
-        figs = self.out / "figures"
-        figs.mkdir(exist_ok=True)
-        runs = [self.out / r for r in ("dvl", "a2cmp_noil", "a2cmp")]
-        summary = plot_training_curves(runs, figs / "figure4_training_curves.png")
-        (figs / "convergence.json").write_text(json.dumps(_jsonable(summary), indent=2) + "\n")
-        recs, _ = load_records(self.out / "eval" / "records_a2cmp.npz")
-        trajectory_grid(recs[:4], figs / "figure5_a2cmp_trajectories.png")
+        write_figures(self.out)
 
     def _stage_report(self) -> None:
         from crowdplan.visualization.report import write_report
@@ -269,17 +252,3 @@ def _read_state(out: Path) -> dict[str, Any]:
         )
     state.setdefault("seconds", {})
     return state
-
-
-def _jsonable(obj):
-    import dataclasses
-
-    if dataclasses.is_dataclass(obj):
-        return _jsonable(dataclasses.asdict(obj))
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if hasattr(obj, "tolist"):
-        return obj.tolist()
-    return obj

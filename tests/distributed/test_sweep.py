@@ -122,6 +122,11 @@ def test_reproduce_seeds_on_ray_gives_the_serial_weights_and_metrics(local_ray, 
             "straight",
         ]
         assert (out / f"seed{seed}/report.html").is_file() and (out / f"seed{seed}/eval/records_a2cmp.npz").is_file()
+        # what a one-seed reproduce writes beside the report (all but its pipeline.json)
+        for name in ("eval/table3.md", "figures/figure4_training_curves.png", "figures/convergence.json"):
+            assert (out / f"seed{seed}" / name).is_file(), name
+        first = [json.loads((x / f"seed{seed}/eval/summary_100.json").read_text()) for x in (serial_out, out)]
+        assert without_timing(first[0]) == without_timing(first[1]) and first[0]["dvl"]["episodes"] == 3
     seeds = [json.loads((x / "seeds.json").read_text()) for x in (serial_out, out)]
     assert without_timing(seeds[0]) == without_timing(seeds[1]) and seeds[0]["dvl"]["success_rate"]["n"] == 2
     tasks = json.loads((out / "sweep.json").read_text())["tasks"]

@@ -18,15 +18,17 @@ Example (every key is optional except ``seeds``)::
     episodes = 500
     phase = "test"
     shards = 1                       # case ranges per policy, each its own task
+    nearest = []                     # fixed-input models that read the nearest humans of a larger crowd
 
     [report]                         # also each seed's HTML report, as crowdplan reproduce writes it
     animations = 2
     max_frames = 80
+
+``[[train]]`` stages and ``[[evaluate.settings]]`` of one's own: see crowdplan.distributed.recipes.
 """
 
 from __future__ import annotations
 
-import difflib
 import itertools
 import json
 import tomllib
@@ -34,7 +36,18 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from crowdplan.config import Config, load_config
-from crowdplan.errors import CrowdplanError
+from crowdplan.distributed.recipes import (
+    BASELINES,
+    PAPER_STAGES,
+    EvalSetting,
+    Evaluated,
+    SweepSpecError,
+    TrainStage,
+    evaluated,
+    parse_settings,
+    parse_stages,
+    unknown_key,
+)
 
 TOP_KEYS = (
     "config",
@@ -47,22 +60,11 @@ TOP_KEYS = (
     "summaries",
     "variant_folder",
     "report",
+    "train",
 )
-EVAL_KEYS = ("policies", "episodes", "phase", "shards")
+EVAL_KEYS = ("policies", "episodes", "phase", "shards", "settings", "nearest")
 REPORT_KEYS = ("animations", "max_frames")
-# Evaluated policy -> the training stage whose run folder holds its model (None: nothing to train).
-POLICY_STAGE = {
-    "orca": None,
-    "straight": None,
-    "dvl": "dvl",
-    "a2cmp": "a2cmp",
-    "a2cmp_sampled": "a2cmp",
-    "a2cmp_noil": "a2cmp_noil",
-}
-
-
-class SweepSpecError(CrowdplanError):
-    """The sweep file is missing, malformed or asks for something impossible."""
+__all__ = ["SweepSpec", "SweepSpecError", "Variant", "load_sweep", "parse_sweep"]
 
 
 @dataclass(frozen=True)
@@ -90,6 +92,9 @@ class SweepSpec:
     summaries: Path | None = None
     variant_folder: bool = True
     report: tuple[int, int] | None = None  # (animations, max_frames) of each seed's report
+    train: tuple[TrainStage, ...] = ()  # the file's [[train]] stages; () is the paper pipeline
+    settings: tuple[EvalSetting, ...] = (EvalSetting(),)
+    nearest: tuple[str, ...] = ()  # labels built with crowd="nearest"
 
     def variant_dir(self, variant: Variant) -> str:
         """The folder of a variant's seeds below the sweep folder ("." without variant folders)."""
@@ -108,23 +113,36 @@ class SweepSpec:
             out.append(Variant(name.replace("/", "_"), overrides))
         return out
 
-    def run_config(self, variant: Variant, seed: int, stage: str = "dvl") -> Config:
-        """The resolved config of one training run (the ablation turns imitation off)."""
-        extra = ["a2cmp.imitation=false"] if stage == "a2cmp_noil" else []
+    def stage_table(self) -> dict[str, TrainStage]:
+        return {s.name: s for s in (self.train or PAPER_STAGES)}
+
+    def stage(self, name: str) -> TrainStage:
+        return self.stage_table()[name]
+
+    def evaluated(self, label: str) -> Evaluated:
+        found = evaluated(label, self.stage_table())
+        assert found is not None, label  # parse_sweep checked every label
+        return found
+
+    def run_config(self, variant: Variant, seed: int, stage: str | None = None, init_from: str = "") -> Config:
+        """The resolved config of one seed (``stage``: of that training run, with its overrides and start)."""
+        extra = list(self.stage(stage).overrides) if stage else []
+        if init_from:
+            extra.append(f"a2cmp.init_from={json.dumps(init_from)}")
         return load_config(self.config, [*self.overrides, *variant.overrides, f"seed={seed}", *extra])
 
+    def eval_config(self, variant: Variant, seed: int, setting: EvalSetting) -> Config:
+        """The world a setting evaluates in: the seed's config plus the setting's overrides."""
+        return load_config(self.config, [*self.overrides, *variant.overrides, f"seed={seed}", *setting.overrides])
+
     def stages(self) -> list[str]:
-        """The training stages the evaluated policies need, in dependency order."""
-        need = {POLICY_STAGE[p] for p in self.policies} - {None}
+        """The training stages to run, in dependency order: every [[train]] stage, or what the policies need."""
+        if self.train:
+            return [s.name for s in self.train]
+        need = {self.evaluated(p).stage for p in self.policies} - {None}
         if "a2cmp" in need:
             need.add("dvl")  # A2CMP imitates this seed's DVL
-        return [s for s in ("dvl", "a2cmp", "a2cmp_noil") if s in need]
-
-
-def _unknown(key: str, known: tuple[str, ...], where: str) -> SweepSpecError:
-    close = difflib.get_close_matches(key, known, n=1, cutoff=0.5)
-    hint = f"did you mean {close[0]!r}?" if close else f"known: {', '.join(known)}"
-    return SweepSpecError(f"unknown sweep key {where}{key!r} ({hint})")
+        return [s.name for s in PAPER_STAGES if s.name in need]
 
 
 def _int_list(value, key: str, minimum: int) -> tuple[int, ...]:
@@ -164,7 +182,7 @@ def _report(value) -> tuple[int, int] | None:
         raise SweepSpecError("sweep key 'report' must be a table, e.g. [report] animations = 2")
     for key in value:
         if key not in REPORT_KEYS:
-            raise _unknown(key, REPORT_KEYS, "report.")
+            raise unknown_key(key, REPORT_KEYS, "report.")
     return _int(value.get("animations", 2), "report.animations", 0), _int(
         value.get("max_frames", 80), "report.max_frames", 2
     )
@@ -186,13 +204,13 @@ def load_sweep(path: str | Path) -> SweepSpec:
 def parse_sweep(data: dict, path: Path, text: str = "") -> SweepSpec:
     for key in data:
         if key not in TOP_KEYS:
-            raise _unknown(key, TOP_KEYS, "")
+            raise unknown_key(key, TOP_KEYS, "")
     ev = data.get("evaluate", {})
     if not isinstance(ev, dict):
         raise SweepSpecError("sweep key 'evaluate' must be a table")
     for key in ev:
         if key not in EVAL_KEYS:
-            raise _unknown(key, EVAL_KEYS, "evaluate.")
+            raise unknown_key(key, EVAL_KEYS, "evaluate.")
     if "seeds" not in data:
         raise SweepSpecError("the sweep file names no seeds; add e.g. seeds = [0, 1]")
     overrides = data.get("set", [])
@@ -201,15 +219,24 @@ def parse_sweep(data: dict, path: Path, text: str = "") -> SweepSpec:
     grid = data.get("grid", {})
     if not isinstance(grid, dict) or not all(isinstance(v, list) and v for v in grid.values()):
         raise SweepSpecError("sweep key 'grid' must be a table of non-empty lists, e.g. \"sim.n_humans\" = [5, 10]")
-    policies = ev.get("policies", ["orca", "dvl", "a2cmp"])
+    train = parse_stages(data["train"]) if "train" in data else ()
+    table = {s.name: s for s in (train or PAPER_STAGES)}
+    default = ["orca", *table] if train else ["orca", "dvl", "a2cmp"]
+    policies = ev.get("policies", default)
     if not isinstance(policies, list) or not policies:
         raise SweepSpecError(f"sweep key 'evaluate.policies' must be a non-empty list, got {policies!r}")
     for p in policies:
-        if p not in POLICY_STAGE:
-            raise SweepSpecError(f"sweep cannot evaluate policy {p!r}; choose from {', '.join(POLICY_STAGE)}")
+        if not isinstance(p, str) or evaluated(p, table) is None:
+            known = [*BASELINES, *table, *(f"{n}_sampled" for n, s in table.items() if s.algo == "a2cmp")]
+            raise SweepSpecError(f"sweep cannot evaluate policy {p!r}; choose from {', '.join(known)}")
     ablation = data.get("ablation", False)
     if not isinstance(ablation, bool):
         raise SweepSpecError(f"sweep key 'ablation' must be true or false, got {ablation!r}")
+    if ablation and train:
+        raise SweepSpecError(
+            "ablation = true adds the paper pipeline's A2CMP without imitation; with [[train]], list it as a "
+            'stage with set = ["a2cmp.imitation=false"]'
+        )
     if ablation and "a2cmp_noil" not in policies:
         policies = [*policies, "a2cmp_noil"]
     if "a2cmp_noil" in policies and not ablation:
@@ -222,6 +249,15 @@ def parse_sweep(data: dict, path: Path, text: str = "") -> SweepSpec:
         raise SweepSpecError(f"sweep key 'variant_folder' must be true or false, got {variant_folder!r}")
     if not variant_folder and grid:
         raise SweepSpecError("variant_folder = false puts every run in <out>/seed<k>; a sweep with a [grid] needs it")
+    nearest = ev.get("nearest", [])
+    if not isinstance(nearest, list) or not all(n in policies for n in nearest):
+        raise SweepSpecError(f"sweep key 'evaluate.nearest' must list evaluated policies, got {nearest!r}")
+    settings = parse_settings(ev.get("settings"))
+    if "report" in data and (train or settings[0].name):
+        raise SweepSpecError(
+            "a [report] is the paper pipeline's page of each seed's eval/ folder; drop it, or drop "
+            "[[train]] and [[evaluate.settings]]"
+        )
     summaries = data.get("summaries")
     if summaries is not None and (not isinstance(summaries, str) or not summaries):
         raise SweepSpecError(f"sweep key 'summaries' must be a folder path, got {summaries!r}")
@@ -241,8 +277,21 @@ def parse_sweep(data: dict, path: Path, text: str = "") -> SweepSpec:
         summaries=(path.parent / summaries).resolve() if summaries else None,
         variant_folder=variant_folder,
         report=_report(data.get("report")),
+        train=train,
+        settings=settings,
+        nearest=tuple(nearest),
     )
     for variant in spec.variants():  # every run's config must load: one-line errors now, not hours later
-        for stage in spec.stages() or ["dvl"]:
-            spec.run_config(variant, spec.seeds[0], stage)
+        seed = spec.seeds[0]
+        spec.run_config(variant, seed)
+        for name in spec.stages():
+            stage = spec.stage(name)
+            cfg = spec.run_config(variant, seed, name, init_from=stage.init_from or "")
+            if stage.algo == "a2cmp" and cfg.a2cmp.imitation and not stage.needs:
+                raise SweepSpecError(
+                    f'train stage {name!r} imitates a DVL: add teacher = "<a dvl stage>", '
+                    'init_from = "<an a2cmp stage>", or set a2cmp.imitation=false'
+                )
+        for setting in spec.settings:
+            spec.eval_config(variant, seed, setting)
     return spec

@@ -52,7 +52,6 @@ def train_task(payload: dict, *deps: dict) -> dict:
     status = run_status(run_dir)
     resumed_from = load_checkpoint(last)[1].get("episode") if status == "partial" and last.is_file() else None
     if status != "done":
-        teacher = deps[0]["result"]["run_dir"] if deps else None
         train(
             payload["algo"],
             _config(payload),
@@ -60,7 +59,7 @@ def train_task(payload: dict, *deps: dict) -> dict:
             resume=status == "partial",
             # a folder without run.json holds nothing resumable (killed while being created)
             overwrite=status == "missing" and run_dir.exists(),
-            teacher=teacher,
+            teacher=payload.get("teacher"),  # a DVL stage's run (a dependency), or None
             progress=False,
         )
     meta = load_checkpoint(last)[1]
@@ -83,7 +82,9 @@ def eval_shard_task(payload: dict, *deps: dict) -> dict:
     from crowdplan.records import save_records
 
     cfg = _config(payload)
-    spec = PolicySpec(payload["policy"], payload.get("model"), payload.get("mode", "greedy"))
+    spec = PolicySpec(
+        payload["policy"], payload.get("model"), payload.get("mode", "greedy"), payload.get("nearest", False)
+    )
     keep = bool(payload.get("records"))
     shard = run_shard(cfg, spec, payload["phase"], payload["start"], payload["count"], keep_records=keep)
     path = Path(payload["out"])
@@ -133,10 +134,26 @@ def merge_task(payload: dict, *shards: dict) -> dict:
 
 
 def report_task(payload: dict, *merged: dict) -> dict:
-    """One seed's HTML report (training curves, Table 3, trajectories, animations), as reproduce writes it."""
+    """One seed's pages, figures and HTML report, as a one-seed ``crowdplan reproduce`` writes them.
+
+    ``eval/table3.md`` and ``eval/summary_100.json`` come from the merged summary and the
+    saved episodes of the first 100 cases; ``figures/`` when the seed has the paper's three runs.
+    """
+    from crowdplan.config.legacy import load_stored_config
+    from crowdplan.records import load_records
     from crowdplan.visualization.report import write_report
+    from crowdplan.visualization.seed_files import first_cases, write_figures, write_table3_pages
 
     root = Path(payload["run_root"])
+    ev, cfg = root / "eval", load_stored_config(root / "config.toml")
+    full = json.loads((ev / "summary.json").read_text())
+    saved = {p: ev / f"records_{p}.npz" for p in full}
+    if all(f.is_file() for f in saved.values()):
+        first100 = {p: first_cases(load_records(f)[0], full[p], cfg) for p, f in saved.items()}
+        write_table3_pages(ev, full, first100, next(iter(full.values()))["episodes"])
+    paper_runs = all((root / r).is_dir() for r in ("dvl", "a2cmp_noil", "a2cmp"))
+    if paper_runs and "a2cmp" in saved and saved["a2cmp"].is_file():
+        write_figures(root)
     html, _ = write_report(
         root, root / "report.html", animations=payload["animations"], max_frames=payload["max_frames"], progress=False
     )

@@ -43,20 +43,30 @@ def find_summaries(roots: list[str | Path]) -> dict[str, dict[str, Path]]:
     """{group: {run: eval/summary.json}} under the given folders.
 
     A run is the folder holding ``eval/``; its group is the folder above it (a sweep's
-    variant, or a ``reproduce --seeds`` folder).
+    variant, or a ``reproduce --seeds`` folder). A sweep setting's ``eval-<name>/`` is
+    the group ``<variant>/<name>`` (``<name>`` without variant folders).
     """
     groups: dict[str, dict[str, Path]] = {}
     for root in map(Path, roots):
         if not root.is_dir():
             raise AggregateError(f"{str(root)!r} is not a folder of runs")
-        files = sorted(root.rglob("eval/summary.json"))
+        files = sorted(f for f in root.rglob("summary.json") if f.parent.name == "eval" or _setting(f))
         if not files:
             raise AggregateError(f"no eval/summary.json under {str(root)!r}; evaluate the runs first")
         for f in files:
             run = f.parent.parent
             rel = run.parent.relative_to(root) if run != root else Path(".")
-            groups.setdefault(root.name if rel == Path(".") else str(rel), {})[run.name] = f
+            group = root.name if rel == Path(".") else str(rel)
+            if _setting(f):
+                group = _setting(f) if rel == Path(".") else f"{rel}/{_setting(f)}"
+            groups.setdefault(group, {})[run.name] = f
     return groups
+
+
+def _setting(summary: Path) -> str:
+    """The sweep setting of ``eval-<name>/summary.json`` ("" for anything else)."""
+    folder = summary.parent.name
+    return folder[5:] if folder.startswith("eval-") and summary.parent.parent.name.startswith("seed") else ""
 
 
 def case_set(groups: dict[str, dict[str, dict]]) -> tuple[int, str]:
