@@ -117,10 +117,12 @@ CORES = BENCH.parent / "bench_cores.py"
 
 @pytest.mark.slow
 def test_bench_cores_times_each_workload_alone_and_in_pairs(capsys, monkeypatch):
-    monkeypatch.setattr(sys, "argv", [str(CORES), "--seconds", "0.05", "--repeats", "1"])
+    monkeypatch.setattr(sys, "argv", [str(CORES), "--seconds", "0.2", "--repeats", "1"])
     runpy.run_path(str(CORES), run_name="__main__")
     rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")][1:]
     assert [r[0] for r in rows] == ["| python", "| matmul", "| dvl step"]
     for r in rows:
         alone, pair, slowdown = float(r[1]), float(r[2]), float(r[3].rstrip(" |"))
-        assert alone > 0 and pair > 0 and abs(slowdown - pair / alone) < 0.1
+        half = 0.005  # the times are printed to 0.01 s, the slowdown from the unrounded times
+        assert alone > 0 and pair > 0
+        assert (pair - half) / (alone + half) - 0.01 <= slowdown <= (pair + half) / (alone - half) + 0.01
