@@ -66,6 +66,12 @@ def test_without_train_a_sweep_is_the_paper_pipeline(tmp_path):
     assert train.deps == ("base/seed0/train_dvl",) and train.payload["teacher"] == str(tmp_path / "o/base/seed0/dvl")
 
 
+def test_each_seed_gets_one_report_after_its_evaluation(tmp_path):
+    spec = _load(tmp_path, 'seeds = [0, 1]\n[evaluate]\npolicies = ["dvl"]\n[report]\nanimations = 1\n')
+    reports = [n for n in build_graph(spec, tmp_path / "o") if n.kind == "report"]
+    assert [(n.id, n.deps) for n in reports] == [(f"base/seed{k}/report", (f"base/seed{k}/merge",)) for k in (0, 1)]
+
+
 def test_stages_chain_teachers_and_warm_starts_and_settings_get_their_own_folders(tmp_path):
     spec = _load(tmp_path, CURRICULUM)
     assert spec.stages() == ["dvl", "att", "att3"]

@@ -60,15 +60,16 @@ def build_graph(spec: SweepSpec, root: Path) -> list[Node]:
                 )
                 nodes.append(node)
                 trained[name] = node.id
+            seed_merges = []
             for setting in spec.settings:
                 where = f"{prefix}/{setting.name}" if setting.name else prefix
                 cfg_toml = to_toml(spec.eval_config(variant, seed, setting))
-                merge = _evaluation(spec, nodes, where, run_root / setting.folder, cfg_toml, trained)
-                merges.append(merge.id)
-                if spec.report is not None:
-                    animations, frames = spec.report
-                    payload = {"run_root": str(run_root), "animations": animations, "max_frames": frames}
-                    nodes.append(Node(f"{prefix}/report", "report", payload, (merge.id,)))
+                seed_merges.append(_evaluation(spec, nodes, where, run_root / setting.folder, cfg_toml, trained).id)
+            merges += seed_merges
+            if spec.report is not None:  # parse_sweep allows it only with the one default setting
+                animations, frames = spec.report
+                payload = {"run_root": str(run_root), "animations": animations, "max_frames": frames}
+                nodes.append(Node(f"{prefix}/report", "report", payload, tuple(seed_merges)))
     summaries = str(spec.summaries) if spec.summaries else None
     payload = {"root": str(root), "summaries": summaries, "command": f"crowdplan sweep {spec.source}"}
     nodes.append(Node("aggregate", "aggregate", payload, tuple(merges)))

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import re
 import time
 import traceback
 from collections.abc import Callable
@@ -86,7 +87,14 @@ class SweepState:
 
 
 class Progress:
-    """Tasks done, running and failed, and a rough time left from the mean time of each kind of task."""
+    """Tasks done, running and failed, and a rough time left.
+
+    Each open task is expected to take the mean time of finished tasks of the same
+    name (``train_dvl``, ``eval_a2cmp`` over its shards, in any seed), else of the same
+    kind, else of all. Tasks a resume found already finished took no time and do not
+    count. Time left is the larger of the open work spread over the CPUs and the
+    longest chain of open tasks (a DVL that the A2CMP after it waits for).
+    """
 
     def __init__(self, nodes: list[Node], state: SweepState, slots: int, say: Callable[[str], None]) -> None:
         self.nodes, self.state, self.slots, self.say = nodes, state, max(slots, 1), say
@@ -100,20 +108,37 @@ class Progress:
         open_ = [n for n in self.nodes if status[n.id] is None]
         ready = [n for n in open_ if all(status[d] == "done" for d in n.deps)]
         running = min(len(ready), self.slots)
-        secs: dict[str, list[float]] = {}
-        for entry in tasks.values():
-            if entry.get("status") == "done" and "seconds" in entry:
-                secs.setdefault(entry["kind"], []).append(entry["seconds"])
-        every = [s for v in secs.values() for s in v]
-        if every:
-            left = sum(_mean(secs.get(n.kind, every)) for n in open_) / self.slots
-            eta = f"about {_duration(left)} left"
-        else:
-            eta = "time left unknown until a task finishes"
+        left = self.time_left(open_)
+        eta = "time left unknown until a task finishes" if left is None else f"about {_duration(left)} left"
         self.say(
             f"{done}/{len(self.nodes)} done, {running} running, {len(open_) - running} waiting, {failed} failed; "
             f"{_duration(time.perf_counter() - self.t0)} elapsed, {eta}"
         )
+
+    def time_left(self, open_: list[Node]) -> float | None:
+        by_name: dict[str, list[float]] = {}
+        by_kind: dict[str, list[float]] = {}
+        for node_id, entry in self.state.tasks.items():
+            ran = entry.get("status") == "done" and "seconds" in entry
+            if ran and not (entry.get("result") or {}).get("was_done"):
+                by_name.setdefault(_task_name(node_id), []).append(entry["seconds"])
+                by_kind.setdefault(entry["kind"], []).append(entry["seconds"])
+        every = [s for v in by_kind.values() for s in v]
+        if not every:
+            return None
+
+        def expected(n: Node) -> float:
+            return _mean(by_name.get(_task_name(n.id)) or by_kind.get(n.kind) or every)
+
+        chain: dict[str, float] = {}  # open tasks come after the tasks they wait for (build_graph's order)
+        for n in open_:
+            chain[n.id] = expected(n) + max((chain.get(d, 0.0) for d in n.deps), default=0.0)
+        return max(sum(expected(n) for n in open_) / self.slots, max(chain.values(), default=0.0))
+
+
+def _task_name(node_id: str) -> str:
+    """A task's id without its variant and seed folders or its shard's case range: ``eval_dvl``."""
+    return re.sub(r"_\d+-\d+$", "", node_id.rsplit("/", 1)[-1])
 
 
 def _mean(values: list[float]) -> float:
