@@ -160,7 +160,9 @@ def test_dvl_cached_target_values_are_the_target_networks_values_of_every_stored
     )
 
 
-@pytest.mark.parametrize("update_per,optimizer", [("minibatch", "adam"), ("experience", "adam"), ("minibatch", "sgd")])
+@pytest.mark.parametrize(
+    "update_per,optimizer", [("minibatch", "adam"), ("experience", "adam"), ("minibatch", "sgd"), ("experience", "sgd")]
+)
 def test_a2cmp_with_teacher_and_resume_is_bit_identical(tmp_path, update_per, optimizer):
     cfg = load_config(overrides=[*A2_TINY, f"a2cmp.update_per={update_per}", f"a2cmp.rl_optimizer={optimizer}"])
     straight = _train_kill_resume_a2cmp(cfg, tmp_path)

@@ -50,6 +50,7 @@ from crowdplan.training.common import (
     stream_seed,
     transitions,
 )
+from crowdplan.training.experience_updates import supported, update_per_experience
 from crowdplan.training.imitation import (
     collect_demonstrations,
     demonstration_arrays,
@@ -233,8 +234,13 @@ class A2CMPTrainer(TrainingLoop):
         if len(self.memory) == 0:
             return out
         ratio = self.ac.policy_loss == "ratio"
+        fast = self.ac.update_per == "experience" and supported(self.learner, self.optimizer)
         for _ in range(self.ac.minibatches_per_episode):
-            b = {k: torch.from_numpy(v) for k, v in self.memory.sample(self.rng, self.ac.batch_size).items()}
+            sample = self.memory.sample(self.rng, self.ac.batch_size)
+            if fast:  # the same steps in numpy (crowdplan.training.experience_updates)
+                out = update_per_experience(self.learner, self.optimizer, sample, self.ac)
+                continue
+            b = {k: torch.from_numpy(v) for k, v in sample.items()}
             if self.ac.update_per == "experience":
                 with torch.no_grad():
                     adv = b["target"] - self.learner(b["state"])[1]
