@@ -86,7 +86,7 @@ def main() -> None:
         timed(slow, 1, use_torch=True)
         timed(fast, 1, use_torch=False)
         gap = max(
-            float((p - q).abs().max())
+            float((p - q).detach().abs().max())
             for p, q in zip(fast.learner.parameters(), slow.learner.parameters(), strict=True)
         )
     print("| path | ms per minibatch of 100 updates | ms per update | speed-up |")
@@ -95,6 +95,8 @@ def main() -> None:
         ms = best[name] * 1e3
         print(f"| {name} | {ms:.1f} | {ms / 100:.3f} | {best['torch'] / best[name]:.1f}x |")
     print(f"\nlargest weight difference after one minibatch from the same start: {gap:.2e}")
+    if gap > 1e-4:
+        raise SystemExit(f"the two paths disagree by {gap:.2e}: the numpy updates no longer follow torch's")
 
 
 if __name__ == "__main__":

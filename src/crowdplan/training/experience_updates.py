@@ -25,9 +25,6 @@ import torch
 from crowdplan.config.training import A2CMPConfig
 from crowdplan.policies.networks import ActorCritic
 
-# Table 1's layers in the order the gradients below are written (and torch registers them).
-_LAYERS = ("linear1", "linear2", "critic", "actor")
-
 
 def supported(net: torch.nn.Module, optimizer: torch.optim.Optimizer) -> bool:
     """Whether :class:`ExperienceSteps` reproduces this network and optimiser (else use torch)."""
@@ -62,19 +59,19 @@ class ExperienceSteps:
         group = optimizer.param_groups[0]
         self.lr, self.adam = float(group["lr"]), isinstance(optimizer, torch.optim.Adam)
         state = [optimizer.state.get(t, {}) for t in self.params]
+
+        def buffers(key: str) -> tuple[np.ndarray, list[np.ndarray]]:
+            return _flat([_state(st, key, shape) for st, shape in zip(state, shapes, strict=True)], shapes)
+
         if self.adam:
             self.beta1, self.beta2 = (float(b) for b in group["betas"])
             self.eps = float(group["eps"])
             self.t = float(state[0]["step"]) if state[0] else 0.0
-            self.flat_m, self.m = _flat([_state(s, "exp_avg", shape) for s, shape in zip(state, shapes)], shapes)
-            self.flat_v, self.v = _flat([_state(s, "exp_avg_sq", shape) for s, shape in zip(state, shapes)], shapes)
+            (self.flat_m, self.m), (self.flat_v, self.v) = buffers("exp_avg"), buffers("exp_avg_sq")
         else:
             self.momentum = float(group["momentum"])
-            bufs = [s.get("momentum_buffer") for s in state]
-            self.has_buf = all(b is not None for b in bufs)
-            self.flat_buf, self.buf = _flat(
-                [_state(s, "momentum_buffer", shape) for s, shape in zip(state, shapes)], shapes
-            )
+            self.has_buf = all(st.get("momentum_buffer") is not None for st in state)
+            self.flat_buf, self.buf = buffers("momentum_buffer")
 
     def forward(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Logits, values and the two hidden layers' outputs on rows (B, d), as ``ActorCritic.forward``."""
