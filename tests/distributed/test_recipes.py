@@ -184,3 +184,15 @@ def test_the_documented_stages_example_is_a_valid_sweep_file(tmp_path):
     spec = _load(tmp_path, block)
     assert spec.stages() == ["dvl", "att", "att10"] and spec.stage("att10").init_from == "att"
     assert [s.folder for s in spec.settings] == ["eval-5", "eval-10"]
+
+
+def test_the_paper_sweep_trains_each_reading_under_the_paper_preset():
+    spec = load_sweep(ROOT / "examples" / "sweeps" / "paper.toml")
+    assert spec.config.name == "paper.toml" and spec.seeds == (0, 1, 2) and spec.episodes == 500
+    assert spec.stages() == ["dvl", "a2cmp", "noil", "noil_lr1e4", "noil_sgd"]
+    assert spec.stage("a2cmp").teacher == "dvl"
+    for name in ("noil", "noil_lr1e4", "noil_sgd"):
+        assert "a2cmp.imitation=false" in spec.stage(name).overrides
+    assert "a2cmp.lr=0.0001" in spec.stage("noil_lr1e4").overrides
+    assert 'a2cmp.rl_optimizer="sgd"' in spec.stage("noil_sgd").overrides
+    assert spec.summaries is not None and spec.summaries.name == "paper"

@@ -332,3 +332,23 @@ def test_the_best_checkpoint_is_the_one_with_the_highest_validation_return():
     assert better(fast, safe_slow) and not better(safe_slow, fast)
     assert better({"success_rate": 1.0, "mean_return": 0.331}, fast)  # ties go to success
     assert better(safe_slow, None)
+
+
+def test_a2cmp_stops_with_a_one_line_error_when_its_loss_is_not_finite(tmp_path, monkeypatch):
+    """A diverged run (SGD at too large a step overflows the weights) stops instead of acting on NaN for hours."""
+    from crowdplan.training.common import TrainingDiverged
+
+    cfg = load_config(overrides=A2_TINY + ["a2cmp.imitation=false", "a2cmp.rl_episodes=4", "a2cmp.checkpoint_every=1"])
+    trainer = A2CMPTrainer(cfg, tmp_path / "nan", progress=False)
+    calls = {"n": 0}
+    real = trainer.optimise
+
+    def optimise():
+        calls["n"] += 1
+        out = real()
+        return {**out, "losses/critic": float("nan")} if calls["n"] == 3 else out
+
+    monkeypatch.setattr(trainer, "optimise", optimise)
+    with pytest.raises(TrainingDiverged, match=r"diverged at episode 3: losses/critic is nan; .*a2cmp.lr"):
+        trainer.train()
+    assert (tmp_path / "nan" / "checkpoints" / "last.safetensors").is_file()  # the episode-2 checkpoint stays

@@ -43,6 +43,7 @@ from crowdplan.policies.networks import ActorCriticNet, build_network
 from crowdplan.rollout import Case, EpisodeRecord, run_episodes
 from crowdplan.training.a2cmp_state import load_state, save_state
 from crowdplan.training.common import (
+    check_finite,
     episode_metrics,
     progress_bar,
     qualified,
@@ -274,6 +275,7 @@ class A2CMPTrainer(TrainingLoop):
         self.store(rec)
         cell = {} if self.mixture is None else {"cell": self.mixture.names[self.mixture.pick(self.episode)]}
         losses = self.optimise()
+        check_finite(losses, self.episode + 1, 'lower a2cmp.lr, or set a2cmp.rl_optimizer = "adam"')
         self.episode += 1
         yield episode_metrics(rec, self.episode, self.cfg, **cell, **losses)
 

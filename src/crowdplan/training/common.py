@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -9,6 +10,7 @@ import torch
 
 from crowdplan.config import Config
 from crowdplan.envs.rewards import step_discount
+from crowdplan.errors import CrowdplanError
 from crowdplan.evaluation.metrics import discounted_return, summarize
 from crowdplan.policies.base import Policy
 from crowdplan.rollout import EpisodeRecord, cases_for, run_episodes
@@ -23,6 +25,20 @@ STREAMS = {
     "a2cmp_noil_rl": 5,
     "validation": 0,
 }
+
+
+class TrainingDiverged(CrowdplanError):
+    """A loss became NaN or infinite: the weights have overflowed, so training stops rather than run on."""
+
+
+def check_finite(losses: dict[str, float], episode: int, fix: str) -> None:
+    """Stop at the first episode whose losses are not finite, naming the fix; checkpoints saved before stay."""
+    bad = next((k for k, v in losses.items() if not math.isfinite(v)), None)
+    if bad is not None:
+        raise TrainingDiverged(
+            f"training diverged at episode {episode}: {bad} is {losses[bad]}; the run folder keeps the "
+            f"checkpoints saved before it (a --resume repeats the same steps); {fix}"
+        )
 
 
 def stream_seed(seed: int, stream: str) -> int:

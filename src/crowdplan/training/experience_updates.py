@@ -47,7 +47,7 @@ class ExperienceSteps:
     one update on rows ``x`` (B, d); :meth:`write_back` puts everything back into torch.
     """
 
-    def __init__(self, net: ActorCritic, optimizer: torch.optim.Optimizer) -> None:
+    def __init__(self, net: torch.nn.Module, optimizer: torch.optim.Optimizer) -> None:
         self.net, self.optimizer = net, optimizer
         self.params = [p for p in net.parameters()]
         # Every tensor is a view into one flat buffer, so the optimiser's update is a dozen
@@ -227,9 +227,11 @@ def _state(state: dict, key: str, shape: tuple[int, ...]) -> np.ndarray:
 
 
 def update_per_experience(
-    net: ActorCritic, optimizer: torch.optim.Optimizer, batch: dict[str, np.ndarray], ac: A2CMPConfig
+    net: torch.nn.Module, optimizer: torch.optim.Optimizer, batch: dict[str, np.ndarray], ac: A2CMPConfig
 ) -> dict[str, float]:
     """Lines 17-25 on one minibatch: the advantages' statistics before the first step, then one step per row.
+
+    ``net`` is an :class:`ActorCritic` that :func:`supported` accepted.
 
     Returns the last step's losses as the torch path logs them.
     """
