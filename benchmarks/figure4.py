@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from crowdplan.errors import CrowdplanError
 from crowdplan.visualization.curves import find_runs
 from crowdplan.visualization.figure4 import figure4, markdown_table
 
@@ -26,8 +27,11 @@ def main(argv=None) -> str:
     p.add_argument("--table", default=None, help="also write the markdown table here")
     p.add_argument("--window", type=int, default=100)
     args = p.parse_args(argv)
-    groups = {g[0]: find_runs(g[1:]) for g in args.group if len(g) > 1}
-    _, curves = figure4(groups, args.out, window=args.window)
+    try:
+        groups = {g[0]: find_runs(g[1:]) for g in args.group if len(g) > 1}
+        _, curves = figure4(groups, args.out, window=args.window)
+    except CrowdplanError as e:  # a one-line message, not a traceback
+        raise SystemExit(f"figure4: {e}") from None
     table = markdown_table(curves)
     if args.table:
         Path(args.table).write_text(table)

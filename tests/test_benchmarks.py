@@ -115,6 +115,19 @@ def test_bench_experience_updates_times_both_paths_and_checks_they_agree(capsys,
     assert 0.0 <= gap < 1e-4
 
 
+DENORMALS = BENCH.parent / "bench_denormals.py"
+
+
+def test_bench_denormals_times_the_sgd_step_both_ways_and_finds_the_same_weights(capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", [str(DENORMALS), "--quick"])
+    runpy.run_path(str(DENORMALS), run_name="__main__")
+    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")][1:]
+    assert len(rows) == 4 and all(r[-1] == "yes |" for r in rows)
+    assert all(float(r[2]) > 0.0 and float(r[3]) > 0.0 for r in rows)
+    killed = [float(r[1].rstrip("%")) for r in rows]
+    assert killed[1] > killed[0] and killed[3] > killed[2]  # killing units leaves more subnormal momentum
+
+
 EDGES = BENCH.parent / "map_aware_edges.py"
 
 

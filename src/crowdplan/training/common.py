@@ -1,9 +1,10 @@
-"""Pieces both trainers share: transitions from records, metrics rows, validation, seeding, progress."""
+"""Pieces both trainers share: transitions from records, metrics rows, validation, seeding, progress, FTZ."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 import numpy as np
 import torch
@@ -122,3 +123,22 @@ def progress_bar(total: int, initial: int, desc: str, enabled: bool):
     from tqdm import tqdm
 
     return tqdm(total=total, initial=initial, desc=desc, unit="ep", disable=not enabled, dynamic_ncols=True)
+
+
+@contextmanager
+def flushing_denormals() -> Iterator[None]:
+    """Subnormal floats read and written as zero (the CPU's FTZ/DAZ flags) for the block: the SGD/Adam steps.
+
+    Why: a ReLU unit that is off for every row gives its weights a zero gradient, so their
+    momentum (or Adam moment) shrinks by 0.9 a step into subnormal floats, below 1.2e-38, and
+    stays there: 4 * 2**-149 times 0.9 rounds back to itself. Arithmetic on subnormals is 5-10x
+    slower on x86. Flushed, those entries become 0; a step they could move is below a
+    weight's last bit, so the weights come out the same (docs/speed.md). The flags are per
+    thread and are cleared afterwards, so acting and evaluation never run with them.
+    """
+    on = torch.set_flush_denormal(True)
+    try:
+        yield
+    finally:
+        if on:
+            torch.set_flush_denormal(False)

@@ -34,6 +34,7 @@ from crowdplan.rollout import Case, EpisodeRecord, run_episodes
 from crowdplan.training import checkpoint as ckpt
 from crowdplan.training.common import (
     episode_metrics,
+    flushing_denormals,
     progress_bar,
     qualified,
     setup_threads,
@@ -175,7 +176,8 @@ class DVLTrainer(TrainingLoop):
             if self.dc.mirrored_training:  # a state and its mirror image share their target
                 flip = self.rng.random(b["state"].shape[:-1]) < 0.5
                 b["state"] = np.where(flip[..., None], mirror_features(b["state"]), b["state"])
-            total += self.model.sgd_mse_step(b["state"], y, self.dc.rl_lr, self.dc.momentum)
+            with flushing_denormals():  # the momentum of dead units; forward passes run without
+                total += self.model.sgd_mse_step(b["state"], y, self.dc.rl_lr, self.dc.momentum)
         return total / max(n_batches, 1)
 
     def _next_values_at(self, slots: np.ndarray) -> np.ndarray:

@@ -7,7 +7,7 @@ ablation ran at about one episode per second. Here the same maths runs on Table 
 with hand-written gradients and torch's own Adam (or SGD with momentum) update rule, each
 operation in torch's order; only the sums inside the matrix products may round differently
 (tests/training/test_experience_updates.py compares the two paths step by step), and subnormal
-floats are flushed to zero during the steps (:func:`_flushing_denormals`).
+floats are flushed to zero during the steps (:func:`crowdplan.training.common.flushing_denormals`).
 
 The torch module and optimiser stay the source of truth: weights and optimiser state are
 copied in before a minibatch's steps and written back after, so checkpoints, resume and
@@ -16,14 +16,12 @@ acting are unchanged. Any other trunk (attention) or optimiser setting keeps the
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from contextlib import contextmanager
-
 import numpy as np
 import torch
 
 from crowdplan.config.training import A2CMPConfig
 from crowdplan.policies.networks import ActorCritic
+from crowdplan.training.common import flushing_denormals
 
 
 def supported(net: torch.nn.Module, optimizer: torch.optim.Optimizer) -> bool:
@@ -48,8 +46,8 @@ class ExperienceSteps:
     """
 
     def __init__(self, net: torch.nn.Module, optimizer: torch.optim.Optimizer) -> None:
-        self.net, self.optimizer = net, optimizer
-        self.params = [p for p in net.parameters()]
+        self.optimizer = optimizer
+        self.params = list(net.parameters())
         # Every tensor is a view into one flat buffer, so the optimiser's update is a dozen
         # numpy operations on one array rather than a dozen on each of eight (same values).
         shapes = [tuple(t.shape) for t in self.params]
@@ -241,7 +239,7 @@ def update_per_experience(
     stats = (float(adv.mean()), float(adv.std(ddof=1))) if len(adv) > 1 else (0.0, 1.0)
     mu = batch["behaviour_prob"] if ac.policy_loss == "ratio" else None
     out: dict[str, float] = {}
-    with _flushing_denormals():
+    with flushing_denormals():
         for i in range(len(x)):
             row = slice(i, i + 1)
             out = steps.step(
@@ -257,21 +255,3 @@ def update_per_experience(
             )
     steps.write_back()
     return {f"losses/{k}": v for k, v in out.items()}
-
-
-@contextmanager
-def _flushing_denormals() -> Iterator[None]:
-    """Subnormal floats read and written as zero (the CPU's FTZ/DAZ flags) for the block.
-
-    Why: a ReLU unit that is off for a row gives its weights a zero gradient, so their Adam
-    moments shrink by beta each step and reach subnormal floats (below 1.2e-38) within about
-    a thousand steps; arithmetic on those is 5-10x slower on x86, which made the update cost
-    1.5 ms instead of 0.25 ms. Flushing them to zero changes values far below anything an
-    update can move.
-    """
-    on = torch.set_flush_denormal(True)
-    try:
-        yield
-    finally:
-        if on:
-            torch.set_flush_denormal(False)

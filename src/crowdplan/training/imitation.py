@@ -12,7 +12,7 @@ from crowdplan.config import Config
 from crowdplan.envs.rewards import step_discount
 from crowdplan.policies.base import Observation, Policy
 from crowdplan.rollout import Case, EpisodeRecord, run_episodes
-from crowdplan.training.common import qualified
+from crowdplan.training.common import flushing_denormals, qualified
 from crowdplan.training.losses import discounted_returns
 from crowdplan.types import R_VPREF
 
@@ -93,7 +93,8 @@ def imitate_value(
     for _ in range(epochs):
         total = 0.0
         for idx in _batches(len(x), batch_size, rng):
-            total += net.sgd_mse_step(x[idx], y[idx], lr, momentum) * len(idx)
+            with flushing_denormals():  # see crowdplan.training.common
+                total += net.sgd_mse_step(x[idx], y[idx], lr, momentum) * len(idx)
         losses.append(total / max(len(x), 1))
     net.reset_optimizer()
     return losses
