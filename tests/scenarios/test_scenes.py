@@ -152,10 +152,11 @@ def test_no_human_is_ever_inside_an_obstacle():
 
 
 @pytest.mark.slow
-def test_no_human_is_ever_inside_an_obstacle_over_1000_episodes():
+@pytest.mark.parametrize("k", range(len(OBSTACLE_CROWDS)))
+def test_no_human_is_ever_inside_an_obstacle_over_1000_episodes(k):
+    """250 episodes in each of the four obstacle crowds; one test per crowd, so test workers share them."""
     sim = SimConfig(n_humans=6, time_limit_s=8.0)  # 32 steps: most wall contacts come early; CI runs slow tests
-    for k, world_cfg in enumerate(OBSTACLE_CROWDS):
-        assert run_checked(world_cfg, sim, range(1000 + k * 250, 1000 + (k + 1) * 250)) >= -1e-6
+    assert run_checked(OBSTACLE_CROWDS[k], sim, range(1000 + k * 250, 1000 + (k + 1) * 250)) >= -1e-6
 
 
 def test_size_and_width_settings_shape_the_scene():
