@@ -104,3 +104,23 @@ def test_a_plugin_policy_gets_a_file_name_of_its_own(tmp_path):
     assert (tmp_path / "examples_my_policy.py_make.json").is_file()
     assert main([*args, "--label", "cautious", "--out", str(tmp_path)]) == 0
     assert json.loads((tmp_path / "cautious.json").read_text())["policy"] == "cautious"
+
+
+def test_the_shield_removes_the_robust_planners_doorway_collisions_and_its_command_says_so(tmp_path, capsys):
+    from crowdplan.policies.registry import make_policy
+    from crowdplan.policies.shield import Shielded
+
+    def plain(cfg):
+        return make_policy("a2cmp_robust", cfg)
+
+    cells = ["corridor-orca-5"]
+    without = run_benchmark(load_config(), plain, cells, 10)["cells"]["corridor-orca-5"]
+    shielded = run_benchmark(load_config(), lambda cfg: Shielded(plain(cfg)), cells, 10)["cells"]["corridor-orca-5"]
+    assert without["collision_rate"] >= 0.3 and shielded["collision_rate"] == 0.0  # 4 of the first 10, then none
+    args = ["benchmark", "--policy", "a2cmp_robust", "--cells", "corridor-orca-5", "--episodes", "1", "--shield"]
+    assert main([*args, "--out", str(tmp_path)]) == 0
+    data = json.loads((tmp_path / "a2cmp_robust.json").read_text())
+    assert data["command"] == "crowdplan benchmark --policy a2cmp_robust --episodes 1 --cells corridor-orca-5 --shield"
+    assert main(["benchmark", "--policy", "orca", "--cells", "corridor-orca-5", "--episodes", "1", "--shield"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--shield needs a policy with a distribution" in err[0]

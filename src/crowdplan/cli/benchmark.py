@@ -21,6 +21,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--policy", default="orca", help="orca, dvl, sarl, a2cmp, a2cmp_attention or straight")
     p.add_argument("--model", help="run folder, checkpoint or name of shipped weights (default: the shipped weights)")
+    p.add_argument(
+        "--shield", action="store_true", help="veto actions that collide within the next step (A2CMP models)"
+    )
     p.add_argument("--cells", help="comma-separated cells to run (default: all; an unknown name lists them)")
     p.add_argument("--episodes", type=positive_int, default=EPISODES, help=f"test cases per cell (default {EPISODES})")
     p.add_argument("--batch", type=int_in(1, 4096), default=10, help="episodes stepped at once (default 10)")
@@ -50,6 +53,8 @@ def _command(args: argparse.Namespace) -> str:
             parts += [flag, value]
     for item in args.overrides:
         parts += ["--set", item]
+    if args.shield:
+        parts.append("--shield")
     return " ".join(parts)
 
 
@@ -90,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
     from crowdplan.evaluation.benchmark import run_benchmark, select_cells, to_markdown, write_results
     from crowdplan.paths import check_output_dir
     from crowdplan.policies.registry import make_policy
+    from crowdplan.policies.shield import Shielded
 
     if args.table:
         return table(args)
@@ -105,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
         policy = make_policy(args.policy, cfg, args.model)
         if hasattr(policy, "crowd"):  # fixed-input models read the nearest humans of larger crowds
             policy.crowd = "nearest"
-        return policy
+        return Shielded(policy) if args.shield else policy
 
     result = run_benchmark(base, policy_for, cells, args.episodes, args.batch)
     result["model"] = args.model

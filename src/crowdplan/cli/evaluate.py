@@ -25,6 +25,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--nearest-n", action="store_true", help="fixed-input DVL/A2CMP models read the nearest humans of larger crowds"
     )
     p.add_argument(
+        "--shield",
+        action="store_true",
+        help="veto actions that collide within the next step (A2CMP models; crowdplan.policies.shield)",
+    )
+    p.add_argument(
         "--batch", type=int_in(1, 4096), default=1, help="episodes stepped at once (1 gives true per-step latency)"
     )
     p.add_argument("--start", type=int_in(0), default=0, help="first test case (cases START..START+EPISODES-1)")
@@ -59,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
 
     check_outputs(args)
     cfg = config_from_args(args)
-    spec = PolicySpec(args.policy, args.model, "sample" if args.sample else "greedy", args.nearest_n)
+    spec = PolicySpec(args.policy, args.model, "sample" if args.sample else "greedy", args.nearest_n, args.shield)
     result = evaluate_cases(
         cfg,
         spec,

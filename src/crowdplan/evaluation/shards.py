@@ -24,17 +24,23 @@ class ShardError(CrowdplanError):
 
 @dataclass(frozen=True)
 class PolicySpec:
-    """How to build a policy anywhere (a worker builds its own copy): name, model, mode, nearest-n."""
+    """How to build a policy anywhere (a worker builds its own copy): name, model, mode, nearest-n, shield."""
 
     name: str
     model: str | None = None
     mode: str = "greedy"
     nearest: bool = False
+    shield: bool = False
 
     def build(self, cfg: Config):
         from crowdplan.policies.registry import make_policy
 
-        return make_policy(self.name, cfg, self.model, mode=self.mode, crowd="nearest" if self.nearest else "exact")
+        policy = make_policy(self.name, cfg, self.model, mode=self.mode, crowd="nearest" if self.nearest else "exact")
+        if self.shield:
+            from crowdplan.policies.shield import Shielded
+
+            return Shielded(policy)
+        return policy
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,106 @@
+"""A one-step safety shield: the learned policy's most probable action that does not collide next step.
+
+Why: a learned local planner leaves a few percent of its episodes in collisions it
+could have seen coming one step ahead, with a wall it knows exactly or with a human
+walking straight at it. A robot's safety layer vetoes such commands. The shield
+checks every action of the policy's set over the next control step, as the world
+checks a step (closest approach over the step, :mod:`crowdplan.sim.geometry`; the
+swept path against every obstacle edge, :mod:`crowdplan.sim.obstacles`), with each
+human assumed to keep its observed velocity. It changes a decision only when the
+policy's own choice would collide under that prediction; it then takes the most
+probable action that would not. If every action would, it keeps clear of the walls,
+which are certain, and takes the largest gap to the humans among the actions that
+do (the largest gap of all if none does). Humans who turn within the step can still
+collide: it is a filter, not a guarantee.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from crowdplan import types as T
+from crowdplan.errors import CrowdplanError
+from crowdplan.policies.a2cmp import A2CMPPolicy
+from crowdplan.policies.base import Observation, Policy, PolicyOutput
+from crowdplan.sim.geometry import min_separation
+from crowdplan.sim.obstacles import segments_of, sweep_distance
+
+
+class Shielded:
+    """Wraps a policy with a discrete action set whose output carries ``action_probs`` and ``action_frame_rad``
+    (A2CMP, A2CMP-attention and :class:`~crowdplan.policies.map_aware.MapAware` over them)."""
+
+    def __init__(self, inner: Policy) -> None:
+        base = inner
+        while not isinstance(base, A2CMPPolicy) and hasattr(base, "inner"):
+            base = base.inner
+        if not isinstance(base, A2CMPPolicy):
+            raise CrowdplanError(
+                f"--shield needs a policy with a distribution over its actions (a2cmp, a2cmp_attention, "
+                f"a2cmp_robust); {inner.name!r} has none"
+            )
+        self.inner = inner
+        self.name = inner.name
+        self.crowd_size_free = getattr(inner, "crowd_size_free", False)
+
+    def __getattr__(self, item: str):  # actions, checkpoint_meta, ... of the inner policy
+        if item == "inner":
+            raise AttributeError(item)
+        return getattr(self.inner, item)
+
+    def gaps(self, obs: Observation, velocities: np.ndarray) -> np.ndarray:
+        """Smallest predicted surface gap (B, K) over the next step of each candidate velocity (B, K, 2)."""
+        human, wall = self.gaps_apart(obs, velocities)
+        return np.minimum(human, wall)
+
+    def gaps_apart(self, obs: Observation, velocities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The gaps (B, K) to the nearest human and to the nearest obstacle edge, apart (inf: none)."""
+        robot, dt = obs.robot, obs.time_step_s
+        b, k = velocities.shape[:2]
+        pos = np.broadcast_to(robot[:, None, T.R_PX : T.R_PY + 1], (b, k, 2))
+        radius = np.broadcast_to(robot[:, None, T.R_RADIUS], (b, k))
+        human, wall = np.full((b, k), np.inf), np.full((b, k), np.inf)
+        humans = obs.humans
+        if humans.shape[1]:
+            real = humans[..., T.H_RADIUS] >= 0  # padding rows (radius -1) are no one
+            sep = min_separation(
+                pos,
+                velocities,
+                radius,
+                humans[:, None, :, T.H_PX : T.H_PY + 1],
+                humans[:, None, :, T.H_VX : T.H_VY + 1],
+                humans[:, None, :, T.H_RADIUS],
+                dt,
+            )
+            human = np.where(real[:, None, :], sep, np.inf).min(axis=2)
+        for i, shapes in enumerate(obs.obstacle_shapes or ()):
+            if shapes:
+                swept = sweep_distance(pos[i], pos[i] + velocities[i] * dt, segments_of(shapes))
+                wall[i] = swept.min(axis=1) - radius[i]
+        return human, wall
+
+    def act(self, obs: Observation, rng: np.random.Generator) -> PolicyOutput:
+        out = self.inner.act(obs, rng)
+        probs, frame = out.extras["action_probs"], out.extras["action_frame_rad"]
+        b, k = probs.shape
+        every = np.broadcast_to(np.arange(k), (b, k))
+        v_pref = np.broadcast_to(obs.robot[:, None, T.R_VPREF], (b, k))
+        angle = np.broadcast_to(np.asarray(frame, dtype=float).reshape(b, 1), (b, k))
+        candidates = self.actions.world_velocity(every.ravel(), v_pref.ravel(), angle.ravel()).reshape(b, k, 2)
+        human, wall = self.gaps_apart(obs, candidates)
+        chosen = out.action_index
+        rows = np.arange(b)
+        unsafe = np.minimum(human, wall)[rows, chosen] < 0.0
+        if not unsafe.any():
+            return dataclasses.replace(out, extras={**out.extras, "shielded": unsafe})
+        safe = (human >= 0.0) & (wall >= 0.0)
+        # Where no action is safe, walls come first (they are certain; a predicted human may turn
+        # away): the largest human gap among the actions that clear every wall, else the largest gap.
+        clear = wall >= 0.0
+        fallback = np.where(clear.any(axis=1, keepdims=True), np.where(clear, human, -np.inf), np.minimum(human, wall))
+        best = np.where(safe.any(axis=1), np.argmax(np.where(safe, probs, -1.0), axis=1), np.argmax(fallback, axis=1))
+        index = np.where(unsafe, best, chosen)
+        vel = np.where(unsafe[:, None], candidates[rows, index], out.velocities)
+        return dataclasses.replace(out, velocities=vel, action_index=index, extras={**out.extras, "shielded": unsafe})

@@ -1,0 +1,134 @@
+import numpy as np
+import pytest
+import torch
+
+from crowdplan import types as T
+from crowdplan.config import OrcaConfig
+from crowdplan.envs.actions import ActionSet
+from crowdplan.errors import CrowdplanError
+from crowdplan.policies.a2cmp import A2CMPPolicy
+from crowdplan.policies.base import Observation
+from crowdplan.policies.map_aware import MapAware
+from crowdplan.policies.networks import build_network
+from crowdplan.policies.orca import OrcaPolicy
+from crowdplan.policies.shield import Shielded
+from crowdplan.sim.geometry import min_separation
+from crowdplan.sim.obstacles import segments_of, sweep_distance
+
+
+class Preferring(A2CMPPolicy):
+    """An A2CMP policy whose action probabilities are given: the shield's choices can be predicted."""
+
+    def __init__(self, probs: np.ndarray) -> None:
+        torch.manual_seed(0)
+        super().__init__(build_network("attention", 0, 81, (16, 16)), ActionSet())
+        self.probs = probs
+
+    def distribution(self, obs):
+        return np.tile(self.probs, (obs.batch_size, 1)), np.zeros(obs.batch_size)
+
+
+def _robot(pos, goal):
+    r = np.zeros((1, T.ROBOT_DIM))
+    r[0, [T.R_PX, T.R_PY]], r[0, [T.R_GX, T.R_GY]] = pos, goal
+    r[0, [T.R_RADIUS, T.R_VPREF]] = [0.3, 1.0]
+    return r
+
+
+def _human(pos, vel, radius=0.3):
+    h = np.zeros((1, 1, T.HUMAN_DIM))
+    h[0, 0, [T.H_PX, T.H_PY]], h[0, 0, [T.H_VX, T.H_VY]], h[0, 0, T.H_RADIUS] = pos, vel, radius
+    return h
+
+
+def _ranked(first: list[int]) -> np.ndarray:
+    """Probabilities that rank ``first`` ahead of the rest, in that order."""
+    p = np.full(81, 1e-4)
+    for rank, k in enumerate(first):
+        p[k] = 1.0 - 0.1 * rank
+    return p / p.sum()
+
+
+def _fastest_toward_goal(policy, obs) -> int:
+    vel = np.array([policy.index_velocity(np.array([k]), obs.robot)[0] for k in range(81)])
+    goal = obs.robot[0, [T.R_GX, T.R_GY]] - obs.robot[0, [T.R_PX, T.R_PY]]
+    return int(np.argmax(vel @ (goal / np.linalg.norm(goal))))
+
+
+def test_a_safe_choice_is_left_as_it_is():
+    obs = Observation(_robot([-4.0, 0.0], [4.0, 0.0]), _human([0.0, 3.0], [0.0, 0.0]), 0.25)
+    inner = Preferring(_ranked([3, 7]))
+    a = inner.act(obs, np.random.default_rng(0))
+    b = Shielded(inner).act(obs, np.random.default_rng(0))
+    np.testing.assert_array_equal(a.velocities, b.velocities)
+    np.testing.assert_array_equal(a.action_index, b.action_index)
+    assert not b.extras["shielded"].any()
+
+
+def test_an_action_into_a_wall_is_replaced_by_the_most_probable_one_that_clears_it():
+    wall = np.array([[0.4, -2.0], [0.4, 2.0]])  # 0.1 m in front of the robot's surface
+    obs = Observation(_robot([0.0, 0.0], [3.0, 0.0]), np.zeros((1, 0, T.HUMAN_DIM)), 0.25, obstacle_shapes=((wall,),))
+    probe = Preferring(_ranked([]))
+    ahead = _fastest_toward_goal(probe, obs)
+    vel = np.array([probe.index_velocity(np.array([k]), obs.robot)[0] for k in range(81)])
+    wall_gap = sweep_distance(np.zeros((81, 2)), vel * 0.25, segments_of((wall,))).min(axis=1) - 0.3
+    safe = np.flatnonzero(wall_gap >= 0)
+    unsafe = np.flatnonzero(wall_gap < 0)
+    assert ahead in unsafe and len(safe)
+    order = [ahead, *unsafe[:3].tolist(), int(safe[-1]), int(safe[0])]  # two safe actions, the later one preferred
+    out = Shielded(Preferring(_ranked(order))).act(obs, np.random.default_rng(0))
+    assert out.action_index[0] == safe[-1] and out.extras["shielded"][0]
+    np.testing.assert_allclose(out.velocities[0], vel[safe[-1]])
+
+
+def test_a_human_walking_into_the_robot_is_avoided_and_when_nothing_is_safe_the_largest_gap_wins():
+    obs = Observation(_robot([0.0, 0.0], [4.0, 0.0]), _human([1.0, 0.0], [-1.0, 0.0]), 0.25)
+    probe = Preferring(_ranked([]))
+    ahead = _fastest_toward_goal(probe, obs)
+    out = Shielded(Preferring(_ranked([ahead]))).act(obs, np.random.default_rng(0))
+    assert out.extras["shielded"][0] and out.action_index[0] != ahead
+    h = obs.humans[0]
+    gap = min_separation(obs.robot[0, :2], out.velocities[0], 0.3, h[:, :2], h[:, 2:4], h[:, 4], 0.25)
+    assert gap.min() >= 0.0
+    # A human overlapping the robot already: no action is safe, so the one that gains the most room is taken.
+    trapped = Observation(_robot([0.0, 0.0], [4.0, 0.0]), _human([0.5, 0.0], [0.0, 0.0]), 0.25)
+    shield = Shielded(Preferring(_ranked([ahead])))
+    out = shield.act(trapped, np.random.default_rng(0))
+    vel = np.array([probe.index_velocity(np.array([k]), trapped.robot)[0] for k in range(81)])
+    gaps = shield.gaps(trapped, vel[None])[0]
+    assert (gaps < 0).all() and out.action_index[0] == int(np.argmax(gaps))
+
+
+def test_padding_rows_are_no_one():
+    humans = _human([0.5, 0.0], [0.0, 0.0], radius=-1.0)  # a padded row right on the robot
+    obs = Observation(_robot([0.0, 0.0], [4.0, 0.0]), humans, 0.25)
+    out = Shielded(Preferring(_ranked([5]))).act(obs, np.random.default_rng(0))
+    assert out.action_index[0] == 5 and not out.extras["shielded"].any()
+
+
+def test_it_wraps_map_aware_policies_and_refuses_ones_without_an_action_distribution():
+    wall = np.array([[0.4, -2.0], [0.4, 2.0]])
+    obs = Observation(_robot([0.0, 0.0], [3.0, 0.0]), np.zeros((1, 0, T.HUMAN_DIM)), 0.25, obstacle_shapes=((wall,),))
+    out = Shielded(MapAware(Preferring(_ranked([]))))
+    assert out.name == "a2cmp"
+    chosen = out.act(obs, np.random.default_rng(0))
+    assert out.gaps(obs, chosen.velocities[:, None])[0, 0] >= 0.0
+    with pytest.raises(CrowdplanError, match="--shield needs a policy with a distribution") as err:
+        Shielded(OrcaPolicy(OrcaConfig()))
+    assert "\n" not in str(err.value)
+
+
+def test_when_nothing_is_safe_the_walls_come_first():
+    # A human walking up from behind at 1 m/s and a wall 0.05 m ahead: the actions that outrun the human
+    # run into the wall, and every other one lets the human reach the robot. The shield keeps off the wall.
+    wall = np.array([[0.35, -2.0], [0.35, 2.0]])
+    obs = Observation(_robot([0.0, 0.0], [3.0, 0.0]), _human([-0.7, 0.0], [1.0, 0.0]), 0.25, obstacle_shapes=((wall,),))
+    probe = Preferring(_ranked([]))
+    vel = np.array([probe.index_velocity(np.array([k]), obs.robot)[0] for k in range(81)])
+    shield = Shielded(Preferring(_ranked([_fastest_toward_goal(probe, obs)])))
+    human, walls = shield.gaps_apart(obs, vel[None])
+    assert not ((human >= 0) & (walls >= 0)).any()  # nothing is safe
+    assert walls[0, int(np.argmax(human[0]))] < 0  # the most room from the human is in the wall
+    out = shield.act(obs, np.random.default_rng(0))
+    k = out.action_index[0]
+    assert out.extras["shielded"][0] and walls[0, k] >= 0 and human[0, k] == human[0][walls[0] >= 0].max()
