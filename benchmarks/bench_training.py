@@ -35,11 +35,14 @@ CROWDNAV = {  # (RL episode, decision), as measured on this machine's kind
     "dvl": ("CADRL 0.78-0.90 s", "CADRL 33-36 ms"),
     "sarl": ("SARL 3.5 s", "SARL 43-69 ms"),
     "a2cmp": ("-", "-"),
+    "a2cmp, act_batch 50": ("-", "-"),
 }
 VARIANTS = {  # config overrides on top of the default config
     "dvl": [],
     "sarl": ["dvl.ensemble=1", "dvl.value_net=attention"],
     "a2cmp": ["a2cmp.imitation=false"],
+    # The episodes between two syncs acted side by side (a2cmp.act_batch, docs/speed.md).
+    "a2cmp, act_batch 50": ["a2cmp.imitation=false", "a2cmp.act_batch=50"],
 }
 
 
@@ -58,19 +61,24 @@ class Timed:
 
 
 def rl_episode(trainer, episodes: int, repeats: int) -> tuple[float, float]:
-    """Best-of-repeats (acting, learning) seconds per RL episode of a trainer past its IL phase."""
+    """Best-of-repeats (acting, learning) seconds per RL episode of a trainer past its IL phase.
+
+    A repeat runs at least ``episodes`` episodes, whole batches of them when the trainer
+    acts several side by side.
+    """
     learn = Timed(trainer.optimise)
     trainer.optimise = learn
     best_act = best_learn = np.inf
     for _ in range(repeats):
-        learn.total = 0.0
+        learn.total, done = 0.0, 0
         t0 = time.perf_counter()
-        for _ in range(episodes):
+        while done < episodes:
             for _row in trainer.rl_episodes():
                 trainer.sync()
+                done += 1
         total = time.perf_counter() - t0
-        best_act = min(best_act, (total - learn.total) / episodes)
-        best_learn = min(best_learn, learn.total / episodes)
+        best_act = min(best_act, (total - learn.total) / done)
+        best_learn = min(best_learn, learn.total / done)
     return best_act, best_learn
 
 
@@ -80,7 +88,7 @@ def il_epoch(name: str, trainer, repeats: int, samples: int = IL_SAMPLES) -> flo
 
     rng = np.random.default_rng(0)
     best = np.inf
-    if name == "a2cmp":
+    if name.startswith("a2cmp"):
         ac = trainer.ac
         d = trainer.memory.data["state"].shape[1]
         data = {
@@ -117,7 +125,7 @@ def trainer_for(name: str, overrides: list[str], run_dir: str):
     from crowdplan.training.dvl import DVLTrainer
 
     cfg = load_config(overrides=[*VARIANTS[name], *overrides])
-    if name == "a2cmp":
+    if name.startswith("a2cmp"):
         tr = A2CMPTrainer(cfg, run_dir, progress=False)
         tr.stage = "rl"
     else:
@@ -146,15 +154,15 @@ def main() -> None:
     overrides = ["dvl.il_episodes=20" if args.quick else "dvl.il_episodes=100", "dvl.il_epochs=1"]
     overrides += ["dvl.validation_cases=0", "a2cmp.validation_cases=0"]
     if args.quick:
-        overrides += ["dvl.batches_per_episode=2"]
+        overrides += ["dvl.batches_per_episode=2", "a2cmp.sync_every_episodes=2"]  # batches of 2 episodes
     il_samples = 200 if args.quick else IL_SAMPLES
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in VARIANTS:
-            tr = trainer_for(name, overrides, f"{tmp}/{name}")
+            tr = trainer_for(name, overrides, f"{tmp}/{name.replace(', ', '-').replace(' ', '')}")
             il = il_epoch(name, tr, repeats, il_samples)
             act, learn = rl_episode(tr, episodes, repeats)
-            ms = latency(make_policy(name, cfg), states, cfg.sim.time_step_s, repeats) * 1e3
+            ms = latency(make_policy(name.split(",")[0], cfg), states, cfg.sim.time_step_s, repeats) * 1e3
             rows.append((name, il, act, learn, ms))
     print(f"best of {repeats} repeats; RL: {episodes} early episodes per repeat; IL epoch: {il_samples} samples")
     print(

@@ -184,6 +184,25 @@ def test_a2cmp_td_lambda_sets_the_stored_targets(tmp_path, monkeypatch):
     assert lambdas and set(lambdas) == {0.3}
 
 
+def test_a2cmp_act_batch_acts_the_same_cases_side_by_side_up_to_each_sync_and_checkpoint(tmp_path):
+    over = ["a2cmp.act_batch=4", "a2cmp.sync_every_episodes=6", "a2cmp.checkpoint_every=5", "a2cmp.rl_episodes=12"]
+    trainer = _a2cmp(tmp_path / "a", over)
+    lengths = []
+    while trainer.episode < 12:
+        lengths.append(trainer.batch_length(4, 6))
+        trainer.episode += lengths[-1]
+    assert lengths == [4, 1, 1, 4, 2]  # ends at 4 (size), 5 (checkpoint), 6 (sync), 10 (checkpoint), 12 (the end)
+    trainer.episode = 0
+    side_by_side = trainer.act(3)
+    one_by_one = _a2cmp(tmp_path / "b", over)
+    for i, rec in enumerate(side_by_side):
+        one_by_one.episode = i
+        (alone,) = one_by_one.act(1)
+        assert rec.case == alone.case
+        np.testing.assert_array_equal(rec.humans[0], alone.humans[0])  # the same crowd
+        np.testing.assert_array_equal(rec.robot[0], alone.robot[0])
+
+
 def test_a2cmp_sync_every_episodes_refreshes_the_behaviour_network(tmp_path):
     trainer = _a2cmp(tmp_path, ["a2cmp.sync_every_episodes=3"])
     with torch.no_grad():

@@ -95,7 +95,7 @@ def test_a_human_walking_into_the_robot_is_avoided_and_when_nothing_is_safe_the_
     shield = Shielded(Preferring(_ranked([ahead])))
     out = shield.act(trapped, np.random.default_rng(0))
     vel = np.array([probe.index_velocity(np.array([k]), trapped.robot)[0] for k in range(81)])
-    gaps = shield.gaps(trapped, vel[None])[0]
+    gaps = np.minimum(*shield.gaps_apart(trapped, vel[None]))[0]
     assert (gaps < 0).all() and out.action_index[0] == int(np.argmax(gaps))
 
 
@@ -112,7 +112,7 @@ def test_it_wraps_map_aware_policies_and_refuses_ones_without_an_action_distribu
     out = Shielded(MapAware(Preferring(_ranked([]))))
     assert out.name == "a2cmp"
     chosen = out.act(obs, np.random.default_rng(0))
-    assert out.gaps(obs, chosen.velocities[:, None])[0, 0] >= 0.0
+    assert min(g[0, 0] for g in out.gaps_apart(obs, chosen.velocities[:, None])) >= 0.0
     with pytest.raises(CrowdplanError, match="--shield needs a policy with a distribution") as err:
         Shielded(OrcaPolicy(OrcaConfig()))
     assert "\n" not in str(err.value)
@@ -132,3 +132,21 @@ def test_when_nothing_is_safe_the_walls_come_first():
     out = shield.act(obs, np.random.default_rng(0))
     k = out.action_index[0]
     assert out.extras["shielded"][0] and walls[0, k] >= 0 and human[0, k] == human[0][walls[0] >= 0].max()
+
+
+def test_a_batch_decides_each_row_as_it_would_alone():
+    # Row 0 is safe as chosen, row 1 heads into a human, row 2 into a wall: only rows 1 and 2 are re-scored,
+    # and every row's decision equals that of the row alone.
+    wall = np.array([[0.4, -2.0], [0.4, 2.0]])
+    far = (np.array([[10.0, 10.0], [11.0, 10.0]]),)
+    robots = np.concatenate([_robot([-4.0, 0.0], [4.0, 0.0]), _robot([0.0, 0.0], [4.0, 0.0]), _robot([0, 0], [3, 0])])
+    humans = np.concatenate([_human([0, 3], [0, 0]), _human([1.0, 0.0], [-1.0, 0.0]), _human([0, -5], [0, 0])])
+    obs = Observation(robots, humans, 0.25, obstacle_shapes=(far, far, (wall,)))
+    probe = Preferring(_ranked([]))
+    shield = Shielded(Preferring(_ranked([_fastest_toward_goal(probe, obs.select(np.array([1]))), 3, 7])))
+    out = shield.act(obs, np.random.default_rng(0))
+    assert out.extras["shielded"].tolist() == [False, True, True]
+    for i in range(3):
+        alone = shield.act(obs.select(np.array([i])), np.random.default_rng(0))
+        assert out.action_index[i] == alone.action_index[0]
+        np.testing.assert_array_equal(out.velocities[i], alone.velocities[0])

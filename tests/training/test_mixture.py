@@ -74,7 +74,7 @@ def test_store_timeouts_keeps_a_timed_out_episode_truncated_not_terminal(tmp_pat
     over = CORRIDOR if aware else [*A2_TINY, "a2cmp.imitation=false"]
     cfg = load_config(overrides=[*over, "a2cmp.store_timeouts=true"])
     trainer = A2CMPTrainer(cfg, tmp_path, progress=False)
-    rec = trainer.act()
+    (rec,) = trainer.act()
     timeout = dataclasses.replace(rec, outcome=T.Outcome.TIMEOUT)
     trainer.store(timeout)
     # through MapAware the last step goes (its next state was never shown); otherwise it bootstraps from it

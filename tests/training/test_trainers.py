@@ -171,6 +171,16 @@ def test_a2cmp_with_teacher_and_resume_is_bit_identical(tmp_path, update_per, op
     assert pol.name == "a2cmp"
 
 
+def test_a2cmp_acting_side_by_side_resumes_bit_identically(tmp_path):
+    # Batches of up to 3 stop at the checkpoints (every 4): 0-2, 3, 4-6, 7, ...; the kill in episode 6
+    # lands inside a batch, and the resumed run starts again from episode 4.
+    cfg = load_config(overrides=[*A2_TINY, "a2cmp.act_batch=3"])
+    straight = _train_kill_resume_a2cmp(cfg, tmp_path)
+    rows = [json.loads(line) for line in (tmp_path / "a" / "metrics.jsonl").read_text().splitlines()]
+    assert [r["episode"] for r in rows] == list(range(1, 13)) and straight.episode == 12
+    assert (tmp_path / "b" / "metrics.jsonl").read_text() == (tmp_path / "a" / "metrics.jsonl").read_text()
+
+
 def test_a2cmp_without_imitation_needs_no_teacher(tmp_path):
     cfg = load_config(overrides=A2_TINY + ["a2cmp.imitation=false", "a2cmp.rl_episodes=5"])
     best = A2CMPTrainer(cfg, tmp_path / "noil", progress=False).train()
@@ -187,7 +197,7 @@ def test_store_keeps_an_episode_only_when_it_ends_at_the_goal_or_in_a_collision(
     trainer = (
         DVLTrainer(cfg, tmp_path, progress=False) if algo == "dvl" else A2CMPTrainer(cfg, tmp_path, progress=False)
     )
-    rec = trainer.act(0.5) if algo == "dvl" else trainer.act()
+    rec = trainer.act(0.5) if algo == "dvl" else trainer.act()[0]
     trainer.store(dataclasses.replace(rec, outcome=T.Outcome.TIMEOUT))
     assert len(trainer.memory) == 0
     for outcome in (T.Outcome.SUCCESS, T.Outcome.COLLISION):

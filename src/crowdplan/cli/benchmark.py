@@ -95,7 +95,6 @@ def run(args: argparse.Namespace) -> int:
     from crowdplan.evaluation.benchmark import run_benchmark, select_cells, to_markdown, write_results
     from crowdplan.paths import check_output_dir
     from crowdplan.policies.registry import make_policy
-    from crowdplan.policies.shield import Shielded
 
     if args.table:
         return table(args)
@@ -107,11 +106,8 @@ def run(args: argparse.Namespace) -> int:
         check_output_dir(args.out, "--out folder")
     base = load_config(args.config, args.overrides)
 
-    def policy_for(cfg):
-        policy = make_policy(args.policy, cfg, args.model)
-        if hasattr(policy, "crowd"):  # fixed-input models read the nearest humans of larger crowds
-            policy.crowd = "nearest"
-        return Shielded(policy) if args.shield else policy
+    def policy_for(cfg):  # fixed-input models read the nearest humans of larger crowds
+        return make_policy(args.policy, cfg, args.model, crowd="nearest", shield=args.shield)
 
     result = run_benchmark(base, policy_for, cells, args.episodes, args.batch)
     result["model"] = args.model

@@ -94,6 +94,7 @@ BUDGETS: dict[str, tuple[float, float]] = {
     "minibatches_per_episode": (0, 100_000),
     "target_update_episodes": (1, MAX_EPISODES),
     "sync_every_episodes": (1, MAX_EPISODES),
+    "act_batch": (1, 1024),
     "epsilon_decay_episodes": (0, MAX_EPISODES),
 }
 BUDGET_SECTIONS = ("dvl", "a2cmp")

@@ -35,12 +35,8 @@ class PolicySpec:
     def build(self, cfg: Config):
         from crowdplan.policies.registry import make_policy
 
-        policy = make_policy(self.name, cfg, self.model, mode=self.mode, crowd="nearest" if self.nearest else "exact")
-        if self.shield:
-            from crowdplan.policies.shield import Shielded
-
-            return Shielded(policy)
-        return policy
+        crowd = "nearest" if self.nearest else "exact"
+        return make_policy(self.name, cfg, self.model, mode=self.mode, crowd=crowd, shield=self.shield)
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ def make_policy(
     mode: str = "greedy",
     label: str | None = None,
     crowd: str = "exact",
+    shield: bool = False,
 ):
     """A ready-to-act policy.
 
@@ -27,10 +28,21 @@ def make_policy(
         mode: ``greedy`` or ``sample`` (A2CMP and SB3 models).
         label: the learned policy's name in results (``name`` by default).
         crowd: ``nearest`` lets a fixed-input DVL or A2CMP read the nearest humans of a larger crowd.
+        shield: behind the one-step safety shield (:class:`~crowdplan.policies.shield.Shielded`;
+            A2CMP models only, else a one-line error).
 
     ``module:factory``, ``path/to/file.py:factory`` and ``sb3:model.zip`` load plug-ins
     (:mod:`crowdplan.policies.plugins`).
     """
+    policy = _build(name, cfg, model, mode, label, crowd)
+    if shield:
+        from crowdplan.policies.shield import Shielded
+
+        return Shielded(policy)
+    return policy
+
+
+def _build(name: str, cfg: Config, model: str | Path | None, mode: str, label: str | None, crowd: str):
     from crowdplan.policies.plugins import is_plugin, load_plugin
 
     if is_plugin(name):

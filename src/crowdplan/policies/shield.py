@@ -43,20 +43,15 @@ class Shielded:
             )
         self.inner = inner
         self.name = inner.name
-        self.crowd_size_free = getattr(inner, "crowd_size_free", False)
 
-    def __getattr__(self, item: str):  # actions, checkpoint_meta, ... of the inner policy
+    def __getattr__(self, item: str):  # actions, crowd_size_free, checkpoint_meta, ... of the inner policy
         if item == "inner":
             raise AttributeError(item)
         return getattr(self.inner, item)
 
-    def gaps(self, obs: Observation, velocities: np.ndarray) -> np.ndarray:
-        """Smallest predicted surface gap (B, K) over the next step of each candidate velocity (B, K, 2)."""
-        human, wall = self.gaps_apart(obs, velocities)
-        return np.minimum(human, wall)
-
     def gaps_apart(self, obs: Observation, velocities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The gaps (B, K) to the nearest human and to the nearest obstacle edge, apart (inf: none)."""
+        """The gaps (B, K) to the nearest human and to the nearest obstacle edge of candidate velocities
+        (B, K, 2) over the next step, apart (inf: none)."""
         robot, dt = obs.robot, obs.time_step_s
         b, k = velocities.shape[:2]
         pos = np.broadcast_to(robot[:, None, T.R_PX : T.R_PY + 1], (b, k, 2))
@@ -81,26 +76,37 @@ class Shielded:
                 wall[i] = swept.min(axis=1) - radius[i]
         return human, wall
 
+    def _velocities(self, obs: Observation, index: np.ndarray, frame: np.ndarray) -> np.ndarray:
+        """World velocities (B, K, 2) of action indices (B, K), each row in its own action frame."""
+        b, k = index.shape
+        v_pref = np.broadcast_to(obs.robot[:, None, T.R_VPREF], (b, k))
+        angle = np.broadcast_to(frame.reshape(b, 1), (b, k))
+        return self.actions.world_velocity(index.ravel(), v_pref.ravel(), angle.ravel()).reshape(b, k, 2)
+
     def act(self, obs: Observation, rng: np.random.Generator) -> PolicyOutput:
         out = self.inner.act(obs, rng)
-        probs, frame = out.extras["action_probs"], out.extras["action_frame_rad"]
-        b, k = probs.shape
-        every = np.broadcast_to(np.arange(k), (b, k))
-        v_pref = np.broadcast_to(obs.robot[:, None, T.R_VPREF], (b, k))
-        angle = np.broadcast_to(np.asarray(frame, dtype=float).reshape(b, 1), (b, k))
-        candidates = self.actions.world_velocity(every.ravel(), v_pref.ravel(), angle.ravel()).reshape(b, k, 2)
-        human, wall = self.gaps_apart(obs, candidates)
+        probs = out.extras["action_probs"]
+        frame = np.asarray(out.extras["action_frame_rad"], dtype=float).reshape(-1)
         chosen = out.action_index
-        rows = np.arange(b)
-        unsafe = np.minimum(human, wall)[rows, chosen] < 0.0
+        # The policy's own choice first: most decisions keep it, and then no other action is scored.
+        human, wall = self.gaps_apart(obs, self._velocities(obs, chosen[:, None], frame))
+        unsafe = np.minimum(human, wall)[:, 0] < 0.0
         if not unsafe.any():
             return dataclasses.replace(out, extras={**out.extras, "shielded": unsafe})
+        rows = np.flatnonzero(unsafe)
+        sub = obs.select(rows)
+        every = np.broadcast_to(np.arange(probs.shape[1]), (len(rows), probs.shape[1]))
+        candidates = self._velocities(sub, every, frame[rows])
+        human, wall = self.gaps_apart(sub, candidates)
         safe = (human >= 0.0) & (wall >= 0.0)
         # Where no action is safe, walls come first (they are certain; a predicted human may turn
         # away): the largest human gap among the actions that clear every wall, else the largest gap.
         clear = wall >= 0.0
         fallback = np.where(clear.any(axis=1, keepdims=True), np.where(clear, human, -np.inf), np.minimum(human, wall))
-        best = np.where(safe.any(axis=1), np.argmax(np.where(safe, probs, -1.0), axis=1), np.argmax(fallback, axis=1))
-        index = np.where(unsafe, best, chosen)
-        vel = np.where(unsafe[:, None], candidates[rows, index], out.velocities)
+        best = np.where(
+            safe.any(axis=1), np.argmax(np.where(safe, probs[rows], -1.0), axis=1), np.argmax(fallback, axis=1)
+        )
+        index, vel = chosen.copy(), np.array(out.velocities, dtype=float, copy=True)
+        index[rows] = best
+        vel[rows] = candidates[np.arange(len(rows)), best]
         return dataclasses.replace(out, velocities=vel, action_index=index, extras={**out.extras, "shielded": unsafe})

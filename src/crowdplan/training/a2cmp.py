@@ -186,11 +186,11 @@ class A2CMPTrainer(TrainingLoop):
         self.stage = "rl"
         self._save("last")
 
-    def act(self) -> EpisodeRecord:
-        """Algorithm 3 lines 6-11: one training episode of theta sampling its actions from pi."""
-        acting = self.policy("sample", self.behaviour)
-        cfg = self.episode_config()
-        return run_episodes(cfg, acting, [Case("train", self.episode, self.stream)], self.rng)[0]
+    def act(self, count: int = 1) -> list[EpisodeRecord]:
+        """Algorithm 3 lines 6-11: episodes ``episode..`` of theta sampling from pi, ``count`` side by side
+        (``a2cmp.act_batch``: theta is fixed until a sync, so it is the same method at far less cost)."""
+        cases = [Case("train", self.episode + i, self.stream) for i in range(count)]
+        return run_episodes(self.episode_config(), self.policy("sample", self.behaviour), cases, self.rng, count)
 
     def store(self, rec: EpisodeRecord) -> None:
         """Algorithm 3 lines 12-13: only a qualified episode enters E, with Eq. 19 targets from theta'_v now.
@@ -270,14 +270,14 @@ class A2CMPTrainer(TrainingLoop):
         return out
 
     def rl_episodes(self) -> Iterator[dict]:
-        """Algorithm 3 lines 6-26, one episode: act (lines 6-11), store (lines 12-13), learn (lines 16-26)."""
-        rec = self.act()
-        self.store(rec)
-        cell = {} if self.mixture is None else {"cell": self.mixture.names[self.mixture.pick(self.episode)]}
-        losses = self.optimise()
-        check_finite(losses, self.episode + 1, 'lower a2cmp.lr, or set a2cmp.rl_optimizer = "adam"')
-        self.episode += 1
-        yield episode_metrics(rec, self.episode, self.cfg, **cell, **losses)
+        """Algorithm 3 lines 6-26: act (6-11, a batch at once), then each in order store (12-13), learn (16-26)."""
+        for rec in self.act(self.batch_length(self.ac.act_batch, self.ac.sync_every_episodes)):
+            self.store(rec)
+            cell = {} if self.mixture is None else {"cell": self.mixture.names[self.mixture.pick(self.episode)]}
+            losses = self.optimise()
+            check_finite(losses, self.episode + 1, 'lower a2cmp.lr, or set a2cmp.rl_optimizer = "adam"')
+            self.episode += 1
+            yield episode_metrics(rec, self.episode, self.cfg, **cell, **losses)
 
     def sync(self) -> None:
         """Algorithm 3 line 27, every ``a2cmp.sync_every_episodes`` episodes: theta <- theta'."""

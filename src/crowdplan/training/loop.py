@@ -99,6 +99,14 @@ class TrainingLoop:
         """Greedy validation of the current network (a trainer of several worlds validates in each)."""
         return validate(self.cfg, self.greedy_policy(), self.schedule.validation_cases)
 
+    def batch_length(self, size: int, period: int) -> int:
+        """Episodes to act side by side now: up to ``size``, never past the end, a multiple of
+        ``period`` (the acting network changes there) or a checkpoint (a resumed run starts a batch
+        there, so it draws what an unbroken run draws)."""
+        e, sched = self.episode, self.schedule
+        ends = [(e // p + 1) * p for p in (period, sched.checkpoint_every)]
+        return max(1, min(size, sched.rl_episodes - e, *(end - e for end in ends)))
+
     # -- the phases ---------------------------------------------------------------------------
     def train(self) -> Path:
         """Run (or finish) every phase; returns the path of the best checkpoint. Releases the folder's lock."""
