@@ -21,6 +21,9 @@ def test_progress_counts_and_time_left():
     progress.report()
     assert lines[-1].startswith("0/6 done, 2 running, 4 waiting, 0 failed;")
     assert lines[-1].endswith("time left unknown until a task finishes")
+    state.tasks.update(d={"status": "done", "kind": "eval_shard", "seconds": 2.0})
+    progress.report()  # evaluations say nothing of how long a training takes
+    assert lines[-1].endswith("time left unknown until a training finishes")
     state.tasks.update(
         a={"status": "done", "kind": "train", "seconds": 10.0},
         b={"status": "failed", "kind": "train"},

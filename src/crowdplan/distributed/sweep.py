@@ -93,7 +93,9 @@ class Progress:
     name (``train_dvl``, ``eval_a2cmp`` over its shards, in any seed), else of the same
     kind, else of all. Tasks a resume found already finished took no time and do not
     count. Time left is the larger of the open work spread over the CPUs and the
-    longest chain of open tasks (a DVL that the A2CMP after it waits for).
+    longest chain of open tasks (a DVL that the A2CMP after it waits for). A training
+    is never guessed from evaluations, which take seconds where it takes hours: until
+    one has finished, an open training leaves the time unknown.
     """
 
     def __init__(self, nodes: list[Node], state: SweepState, slots: int, say: Callable[[str], None]) -> None:
@@ -109,7 +111,8 @@ class Progress:
         ready = [n for n in open_ if all(status[d] == "done" for d in n.deps)]
         running = min(len(ready), self.slots)
         left = self.time_left(open_)
-        eta = "time left unknown until a task finishes" if left is None else f"about {_duration(left)} left"
+        until = "a training" if any(t.get("status") == "done" for t in tasks.values()) else "a task"
+        eta = f"time left unknown until {until} finishes" if left is None else f"about {_duration(left)} left"
         self.say(
             f"{done}/{len(self.nodes)} done, {running} running, {len(open_) - running} waiting, {failed} failed; "
             f"{_duration(time.perf_counter() - self.t0)} elapsed, {eta}"
@@ -124,7 +127,7 @@ class Progress:
                 by_name.setdefault(_task_name(node_id), []).append(entry["seconds"])
                 by_kind.setdefault(entry["kind"], []).append(entry["seconds"])
         every = [s for v in by_kind.values() for s in v]
-        if not every:
+        if not every or any(n.kind == "train" and "train" not in by_kind for n in open_):
             return None
 
         def expected(n: Node) -> float:
