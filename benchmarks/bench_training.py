@@ -158,8 +158,8 @@ def main() -> None:
     il_samples = 200 if args.quick else IL_SAMPLES
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for name in VARIANTS:
-            tr = trainer_for(name, overrides, f"{tmp}/{name.replace(', ', '-').replace(' ', '')}")
+        for i, name in enumerate(VARIANTS):
+            tr = trainer_for(name, overrides, f"{tmp}/{i}")
             il = il_epoch(name, tr, repeats, il_samples)
             act, learn = rl_episode(tr, episodes, repeats)
             ms = latency(make_policy(name.split(",")[0], cfg), states, cfg.sim.time_step_s, repeats) * 1e3

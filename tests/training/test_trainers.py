@@ -171,11 +171,15 @@ def test_a2cmp_with_teacher_and_resume_is_bit_identical(tmp_path, update_per, op
     assert pol.name == "a2cmp"
 
 
-def test_a2cmp_acting_side_by_side_resumes_bit_identically(tmp_path):
+def test_a2cmp_acting_side_by_side_resumes_bit_identically(tmp_path, monkeypatch):
     # Batches of up to 3 stop at the checkpoints (every 4): 0-2, 3, 4-6, 7, ...; the kill in episode 6
     # lands inside a batch, and the resumed run starts again from episode 4.
+    counts = []
+    original = A2CMPTrainer.act
+    monkeypatch.setattr(A2CMPTrainer, "act", lambda self, count=1: counts.append(count) or original(self, count))
     cfg = load_config(overrides=[*A2_TINY, "a2cmp.act_batch=3"])
     straight = _train_kill_resume_a2cmp(cfg, tmp_path)
+    assert counts[:6] == [3, 1, 3, 1, 3, 1]  # the unbroken run's batches
     rows = [json.loads(line) for line in (tmp_path / "a" / "metrics.jsonl").read_text().splitlines()]
     assert [r["episode"] for r in rows] == list(range(1, 13)) and straight.episode == 12
     assert (tmp_path / "b" / "metrics.jsonl").read_text() == (tmp_path / "a" / "metrics.jsonl").read_text()

@@ -111,7 +111,8 @@ class Progress:
         ready = [n for n in open_ if all(status[d] == "done" for d in n.deps)]
         running = min(len(ready), self.slots)
         left = self.time_left(open_)
-        until = "a training" if any(t.get("status") == "done" for t in tasks.values()) else "a task"
+        trains_open = any(n.kind == "train" for n in open_)
+        until = "a training" if trains_open and any(t.get("status") == "done" for t in tasks.values()) else "a task"
         eta = f"time left unknown until {until} finishes" if left is None else f"about {_duration(left)} left"
         self.say(
             f"{done}/{len(self.nodes)} done, {running} running, {len(open_) - running} waiting, {failed} failed; "
