@@ -13,6 +13,8 @@ from crowdplan.envs.rewards import step_discount
 from crowdplan.policies.base import Observation, Policy
 from crowdplan.rollout import Case, EpisodeRecord, run_episodes
 from crowdplan.training.common import flushing_denormals, qualified
+from crowdplan.training.experience_updates import supported
+from crowdplan.training.imitation_steps import ImitationSteps
 from crowdplan.training.losses import discounted_returns
 from crowdplan.types import R_VPREF
 
@@ -52,7 +54,10 @@ def demonstration_arrays(
     ``label(velocities, robot_states)`` maps the teacher's world-frame velocities to the
     student's action labels; without it the teacher's own action indices are used.
     ``action_values(observation)`` (a value-based teacher's Q over the student's labels)
-    adds each state's ``regret``: max_a Q - Q(a), shape (T, K).
+    adds each state's ``regret``: max_a Q - Q(a), shape (T, K). The Q a teacher recorded
+    while it acted (``extras["action_values"]``, which a DVL keeps) is used where present:
+    it is the same function of the same states, so computing it again would double the
+    teacher's arithmetic, the larger half of the demonstrations' cost.
     """
     states, actions, values, regrets = [], [], [], []
     for r in recs:
@@ -61,7 +66,9 @@ def demonstration_arrays(
         actions.append(label(r.velocities, r.robot[:-1]) if label is not None else r.action_index)
         values.append(discounted_returns(r.rewards, gamma))
         if action_values is not None:
-            q = action_values(Observation(r.robot[:-1], r.humans[:-1], r.time_step_s))
+            q = r.extras.get("action_values")
+            if q is None:
+                q = action_values(Observation(r.robot[:-1], r.humans[:-1], r.time_step_s))
             regrets.append(q.max(axis=1, keepdims=True) - q)
     out: dict[str, np.ndarray] = {
         "state": np.concatenate(states).astype(np.float32),
@@ -120,6 +127,8 @@ def imitate_actor_critic(
     SGD with momentum 0.9, like CrowdNav's imitation (Adam imitated no better).
     """
     opt = torch.optim.SGD(net.parameters(), lr=lr, momentum=0.9)
+    if supported(net, opt):  # Table 1's trunk: the same steps in numpy (crowdplan.training.imitation_steps)
+        return _imitate_in_numpy(ImitationSteps(net, opt), data, epochs, batch_size, critic_coef, rng, regret_coef)
     x = torch.from_numpy(data["state"])
     a = torch.from_numpy(data["action"])
     y = torch.from_numpy(data["value"])
@@ -147,4 +156,36 @@ def imitate_actor_critic(
         if regret is not None:
             row["expected_regret"] = regret_sum / n
         history.append(row)
+    return history
+
+
+def _imitate_in_numpy(
+    steps: ImitationSteps,
+    data: dict[str, np.ndarray],
+    epochs: int,
+    batch_size: int,
+    critic_coef: float,
+    rng: np.random.Generator,
+    regret_coef: float,
+) -> list[dict]:
+    """:func:`imitate_actor_critic`'s epochs through :class:`ImitationSteps`: same minibatches, same history."""
+    x, a, y = data["state"], data["action"], data["value"]
+    regret = data["regret"] if regret_coef > 0 else None
+    history = []
+    with flushing_denormals():  # see crowdplan.training.common
+        for _ in range(epochs):
+            sums = {"cross_entropy": 0.0, "critic_mse": 0.0, "correct": 0.0, "expected_regret": 0.0}
+            for idx in _batches(len(x), batch_size, rng):
+                out = steps.imitation_step(
+                    x[idx], a[idx], y[idx], critic_coef, None if regret is None else regret[idx], regret_coef
+                )
+                for k, v in out.items():
+                    sums[k] += v if k == "correct" else v * len(idx)
+            n = max(len(x), 1)
+            row = {"cross_entropy": sums["cross_entropy"] / n, "critic_mse": sums["critic_mse"] / n}
+            row["accuracy"] = sums["correct"] / n
+            if regret is not None:
+                row["expected_regret"] = sums["expected_regret"] / n
+            history.append(row)
+    steps.write_back()
     return history
