@@ -35,14 +35,13 @@ CROWDNAV = {  # (RL episode, decision), as measured on this machine's kind
     "dvl": ("CADRL 0.78-0.90 s", "CADRL 33-36 ms"),
     "sarl": ("SARL 3.5 s", "SARL 43-69 ms"),
     "a2cmp": ("-", "-"),
-    "a2cmp, act_batch 50": ("-", "-"),
+    "a2cmp, act_batch 1": ("-", "-"),
 }
 VARIANTS = {  # config overrides on top of the default config
     "dvl": [],
     "sarl": ["dvl.ensemble=1", "dvl.value_net=attention"],
-    "a2cmp": ["a2cmp.imitation=false"],
-    # The episodes between two syncs acted side by side (a2cmp.act_batch, docs/speed.md).
-    "a2cmp, act_batch 50": ["a2cmp.imitation=false", "a2cmp.act_batch=50"],
+    "a2cmp": ["a2cmp.imitation=false"],  # the 50 episodes before a sync acted side by side (docs/speed.md)
+    "a2cmp, act_batch 1": ["a2cmp.imitation=false", "a2cmp.act_batch=1"],  # one by one, as Algorithm 3
 }
 
 

@@ -28,7 +28,7 @@ def test_bench_training_quick_prints_one_row_per_algorithm_with_crowdnav_beside(
     monkeypatch.setattr(sys, "argv", [str(TRAINING), "--quick"])
     runpy.run_path(str(TRAINING), run_name="__main__")
     rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
-    assert [r[0] for r in rows[1:]] == ["| dvl", "| sarl", "| a2cmp", "| a2cmp, act_batch 50"]
+    assert [r[0] for r in rows[1:]] == ["| dvl", "| sarl", "| a2cmp", "| a2cmp, act_batch 1"]
     for r in rows[1:]:
         il, act, learn, total = (float(x) for x in r[1:5])
         assert min(il, act, learn) > 0.0 and abs(total - act - learn) < 2e-3
@@ -107,6 +107,20 @@ EXPERIENCE = BENCH.parent / "bench_experience_updates.py"
 def test_bench_experience_updates_times_both_paths_and_checks_they_agree(capsys, monkeypatch):
     monkeypatch.setattr(sys, "argv", [str(EXPERIENCE), "--quick"])
     runpy.run_path(str(EXPERIENCE), run_name="__main__")
+    out = capsys.readouterr().out
+    rows = [line.split(" | ") for line in out.splitlines() if line.startswith("| ")]
+    assert [r[0] for r in rows[1:]] == ["| torch", "| numpy"]
+    assert all(float(r[1]) > 0.0 for r in rows[1:])
+    gap = float(out.rsplit(":", 1)[1])
+    assert 0.0 <= gap < 1e-4
+
+
+IMITATION = BENCH.parent / "bench_imitation.py"
+
+
+def test_bench_imitation_times_both_paths_and_checks_they_agree(capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", [str(IMITATION), "--quick"])
+    runpy.run_path(str(IMITATION), run_name="__main__")
     out = capsys.readouterr().out
     rows = [line.split(" | ") for line in out.splitlines() if line.startswith("| ")]
     assert [r[0] for r in rows[1:]] == ["| torch", "| numpy"]

@@ -19,7 +19,7 @@ LAYERS = [
     ("crowdplan.scenarios",),
     ("crowdplan.envs",),
     ("crowdplan.policies",),
-    ("crowdplan.rollout", "crowdplan.records"),
+    ("crowdplan.rollout", "crowdplan.records", "crowdplan.parallel_rollout"),
     ("crowdplan.evaluation",),
     ("crowdplan.training",),
     ("crowdplan.visualization",),

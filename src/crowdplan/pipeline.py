@@ -114,7 +114,7 @@ class Pipeline:
         return self.out / "report.html"
 
     # -- training stages -----------------------------------------------------------------------
-    def _train(self, algo: str, run_dir: Path, cfg: Config, teacher: Path | None = None) -> None:
+    def _train(self, algo: str, run_dir: Path, cfg: Config, teacher: Path | None = None, workers: int = 1) -> None:
         from crowdplan.training.train import train
 
         status = run_status(run_dir)
@@ -128,13 +128,16 @@ class Pipeline:
             overwrite=False,
             teacher=str(teacher) if teacher else None,
             progress=self.progress,
+            workers=workers,
         )
 
     def _stage_dvl(self) -> None:
         self._train("dvl", self.out / "dvl", self.cfg)
 
     def _stage_a2cmp(self) -> None:
-        self._train("a2cmp", self.out / "a2cmp", self.cfg, teacher=self.out / "dvl")
+        # The demonstrations take both cores once the ablation beside DVL is done (the same records on any).
+        free = self.parallel and (self._side is None or not self._side.is_alive())
+        self._train("a2cmp", self.out / "a2cmp", self.cfg, teacher=self.out / "dvl", workers=2 if free else 1)
 
     def _ablation_cfg(self) -> Config:
         return replace(self.cfg, a2cmp=replace(self.cfg.a2cmp, imitation=False))

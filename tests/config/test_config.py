@@ -95,10 +95,6 @@ def test_bad_types(overrides, fragment):
             ["a2cmp.mixture=suite", "a2cmp.encoder=attention", "a2cmp.map_aware=true"],
             "a2cmp.mixture: imitation runs in one world; train the mixture from a2cmp.init_from=MODEL",
         ),
-        (
-            ["a2cmp.mixture=suite", "a2cmp.encoder=attention", "a2cmp.map_aware=true", "a2cmp.act_batch=4"],
-            "a2cmp.act_batch: a mixture draws each episode in its own world, so its episodes act one by one",
-        ),
         (["a2cmp.act_batch=0"], "a2cmp.act_batch: must be at least 1"),
     ],
 )

@@ -161,6 +161,7 @@ def test_a2cmp_loss_keys_reach_every_update(tmp_path, monkeypatch):
 
     monkeypatch.setattr(a2, "a2cmp_losses", losses)
     over = ["a2cmp.batch_size=6", "a2cmp.minibatches_per_episode=3", "a2cmp.critic_coef=0.7", "a2cmp.ratio_clip=1.5"]
+    over.append("a2cmp.act_batch=1")  # one episode per rl_episodes() call, so its 3 minibatches
     trainer = _a2cmp(tmp_path / "r", [*over, "a2cmp.normalize_advantage=false"])
     list(trainer.rl_episodes())
     assert len(calls) == 3 and all(c["rows"] == 6 and c["critic"] == 0.7 for c in calls)
@@ -178,7 +179,7 @@ def test_a2cmp_td_lambda_sets_the_stored_targets(tmp_path, monkeypatch):
     lambdas = []
     original = a2.lambda_returns
     monkeypatch.setattr(a2, "lambda_returns", lambda *args: lambdas.append(args[-1]) or original(*args))
-    trainer = _a2cmp(tmp_path, ["a2cmp.td_lambda=0.3", "a2cmp.rl_episodes=4"])
+    trainer = _a2cmp(tmp_path, ["a2cmp.td_lambda=0.3", "a2cmp.rl_episodes=4", "a2cmp.act_batch=1"])
     while not lambdas and trainer.episode < 4:  # the first qualified episode is stored
         list(trainer.rl_episodes())
     assert lambdas and set(lambdas) == {0.3}

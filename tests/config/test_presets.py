@@ -39,6 +39,7 @@ def test_the_paper_preset_is_the_paper_as_written():
         "a2cmp.update_per": "experience",
         "a2cmp.normalize_advantage": False,
         "a2cmp.il_regret_coef": 0.0,
+        "a2cmp.act_batch": 1,
         "sim.train_positions": "disc",
     }
 
@@ -70,11 +71,12 @@ def test_an_existing_file_wins_over_a_preset_of_the_same_name(tmp_path, monkeypa
 def test_the_robust_preset_fine_tunes_the_shipped_attention_model_across_the_suite():
     cfg = load_config("robust")
     ac = cfg.a2cmp
-    assert (ac.encoder, ac.init_from, ac.map_aware, ac.mixture, ac.store_timeouts) == (
+    assert (ac.encoder, ac.init_from, ac.map_aware, ac.mixture, ac.store_timeouts, ac.act_batch) == (
         "attention",
         "a2cmp_attention",
         True,
         "suite",
         True,
+        1,
     )
     assert cfg.reward.shaping == "progress"

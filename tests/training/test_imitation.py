@@ -35,3 +35,17 @@ def test_the_regret_reuses_the_values_the_teacher_acted_on():
     np.testing.assert_allclose(again["regret"], regret, atol=1e-6)
     for k in ("state", "action", "value"):
         np.testing.assert_array_equal(again[k], data[k])
+
+
+def test_demonstrations_are_the_same_records_on_several_processes():
+    cfg = load_config()
+    teacher = load_policy("dvl").in_frame("goal")
+    seed = stream_seed(1, "dvl_demos")
+    one = collect_demonstrations(cfg, teacher, 7, seed, np.random.default_rng(0), batch_size=3)
+    two = collect_demonstrations(cfg, teacher, 7, seed, np.random.default_rng(0), batch_size=3, workers=2)
+    assert len(one) == len(two) > 0
+    for a, b in zip(one, two, strict=True):
+        assert (a.case, a.outcome, a.steps) == (b.case, b.outcome, b.steps)
+        for field in ("robot", "humans", "velocities", "rewards"):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+        np.testing.assert_array_equal(a.extras["action_values"], b.extras["action_values"])

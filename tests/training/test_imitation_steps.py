@@ -46,7 +46,7 @@ def test_numpy_epochs_follow_the_torch_epochs(monkeypatch, regret_coef):
             assert g[k] == pytest.approx(w[k], rel=1e-4, abs=1e-6), k
     torch.manual_seed(0)
     start = ActorCritic(14)  # the weights both runs started from
-    moved = max(float((p - q).detach().abs().max()) for p, q in zip(net.parameters(), start.parameters()))
+    moved = max(float((p - q).detach().abs().max()) for p, q in zip(net.parameters(), start.parameters(), strict=True))
     assert moved > 1e-3  # the steps did change the weights
     for p, q in zip(net.parameters(), twin.parameters(), strict=True):
         np.testing.assert_allclose(p.detach().numpy(), q.detach().numpy(), rtol=1e-4, atol=1e-6)

@@ -98,3 +98,17 @@ def test_a_suite_mixture_run_draws_each_episode_in_a_cell_and_validates_in_every
     assert [r["cell"] for r in rows] == [trainer.mixture.names[trainer.mixture.pick(i)] for i in range(3)]
     val = json.loads((tmp_path / "mix" / "validation.jsonl").read_text().splitlines()[0])
     assert 0.0 <= val["success_rate"] <= 1.0 and np.isfinite(val["mean_return"])
+
+
+def test_a_mixture_acts_a_batch_cell_by_cell_and_returns_it_in_episode_order(tmp_path):
+    cfg = load_config(overrides=[*AWARE, "a2cmp.mixture=suite", "a2cmp.act_batch=12"])
+    trainer = A2CMPTrainer(cfg, tmp_path, progress=False)
+    cells = [trainer.mixture.pick(i) for i in range(12)]
+    assert len(set(cells)) < 12  # some cell holds several episodes, which act side by side
+    recs = trainer.act(12)
+    policy = trainer.policy("sample", trainer.behaviour)
+    for i, (rec, cell) in enumerate(zip(recs, cells, strict=True)):
+        (alone,) = trainer.mixture.run(policy, i, 1, trainer.stream, np.random.default_rng(0))
+        assert rec.humans.shape[1] == trainer.mixture.configs[cell].sim.n_humans
+        np.testing.assert_array_equal(rec.robot[0], alone.robot[0])  # episode i's own case, in its own cell
+        np.testing.assert_array_equal(rec.humans[0], alone.humans[0])

@@ -5,7 +5,13 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from crowdplan.cli.common import add_config_args, config_from_args, non_negative_int, refuse_settings_on_resume
+from crowdplan.cli.common import (
+    add_config_args,
+    config_from_args,
+    non_negative_int,
+    positive_int,
+    refuse_settings_on_resume,
+)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -24,6 +30,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--init",
         metavar="RUN",
         help="A2CMP: start RL from this A2CMP run's weights instead of imitation (a2cmp.init_from)",
+    )
+    p.add_argument(
+        "--workers",
+        type=positive_int,
+        default=1,
+        help="A2CMP: processes that collect the demonstrations (the run is the same for any number)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_args(p)
@@ -57,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
         overwrite=args.overwrite,
         teacher=args.teacher,
         progress=not args.quiet,
+        workers=args.workers,
     )
     print(f"best checkpoint: {best}")
     return 0

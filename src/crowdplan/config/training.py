@@ -102,7 +102,7 @@ class A2CMPConfig:
     update_per: str = "minibatch"  # experience: one step per sampled experience (Alg. 3 lines 17-25) | minibatch
     memory_capacity: int = 100000
     sync_every_episodes: int = 50  # K: behaviour <- learner
-    act_batch: int = 1  # RL episodes acted side by side by theta (never across a sync or checkpoint); 1: one by one
+    act_batch: int = 50  # RL episodes acted side by side by theta (never across a sync or checkpoint); 1: one by one
     entropy_coef: float = 0.0  # beta; Table 2: 0.01, which flattens pi over DVL's near-ties (docs/paper-choices.md)
     critic_coef: float = 0.5  # lambda
     encoder: str = "mlp"  # mlp: Table 1 | attention: SARL-style pooling over humans, any crowd size (issue 6)
@@ -143,11 +143,6 @@ class A2CMPConfig:
             self.mixture == "none" or self.map_aware,
             "a2cmp.mixture",
             "the suite's scenes have obstacles; set a2cmp.map_aware=true",
-        )
-        _check(
-            self.mixture == "none" or self.act_batch == 1,
-            "a2cmp.act_batch",
-            "a mixture draws each episode in its own world, so its episodes act one by one; set a2cmp.act_batch=1",
         )
         _check(
             self.mixture == "none" or bool(self.init_from) or not self.imitation,

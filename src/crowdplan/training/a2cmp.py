@@ -78,15 +78,16 @@ class A2CMPTrainer(TrainingLoop):
         overwrite: bool = False,
         progress: bool = True,
         run_info: dict | None = None,
+        workers: int = 1,
     ) -> None:
-        """``run_info``: entries for a new run's run.json (the teacher's path and hash)."""
+        """``run_info``: a new run's run.json entries (teacher); ``workers``: demonstration processes."""
         self.cfg, self.ac = cfg, cfg.a2cmp
         self.schedule, self.label = cfg.a2cmp, "a2cmp"
         algo = "a2cmp" if self.ac.imitation else "a2cmp_noil"
         start = warm_start_source(cfg) if self.ac.init_from and not resume else None  # before any folder
         self.run_dir = self.open_run_dir(run_dir, cfg, algo, resume, overwrite, run_info)
         self.teacher = teacher
-        self.progress = progress
+        self.progress, self.workers = progress, workers
         setup_threads(cfg.seed)
         self.actions = ActionSet(cfg.actions, cfg.sim)
         self.mixture = Mixture(cfg) if self.ac.mixture == "suite" else None
@@ -128,10 +129,6 @@ class A2CMPTrainer(TrainingLoop):
         inner = A2CMPPolicy(net or self.learner, self.actions, self.ac.frame, mode=mode)
         return MapAware(inner) if self.ac.map_aware else inner
 
-    def episode_config(self) -> Config:
-        """The world of the coming RL episode: this config's, or a suite cell's."""
-        return self.cfg if self.mixture is None else self.mixture.configs[self.mixture.pick(self.episode)]
-
     def teacher_view(self) -> Policy:
         """The teacher acting over the actor's own action labels, when it can (a DVL can).
 
@@ -153,11 +150,10 @@ class A2CMPTrainer(TrainingLoop):
     # -- phases ------------------------------------------------------------------------------
     def imitation(self) -> None:
         """Algorithm 3 lines 1-3: collect D (line 1); imitate it (line 2); theta <- theta' (line 3)."""
-        cfg, teacher = self.cfg, self.teacher_view()
-        bar = progress_bar(self.ac.il_episodes, 0, "a2cmp demonstrations (DVL)", self.progress)
-        recs = collect_demonstrations(
-            cfg, teacher, self.ac.il_episodes, stream_seed(cfg.seed, "dvl_demos"), self.rng, bar=bar
-        )
+        cfg, teacher, n = self.cfg, self.teacher_view(), self.ac.il_episodes
+        seed = stream_seed(cfg.seed, "dvl_demos")
+        bar = progress_bar(n, 0, "a2cmp demonstrations (DVL)", self.progress)
+        recs = collect_demonstrations(cfg, teacher, n, seed, self.rng, bar=bar, workers=self.workers)
         bar.close()
         # Labels come from the teacher's velocities, expressed in the actor's action frame.
         regret = self.ac.il_regret_coef > 0  # teacher_view() made sure the teacher has action values then
@@ -189,8 +185,11 @@ class A2CMPTrainer(TrainingLoop):
     def act(self, count: int = 1) -> list[EpisodeRecord]:
         """Algorithm 3 lines 6-11: episodes ``episode..`` of theta sampling from pi, ``count`` side by side
         (``a2cmp.act_batch``: theta is fixed until a sync, so it is the same method at far less cost)."""
+        policy = self.policy("sample", self.behaviour)
+        if self.mixture is not None:  # each episode in its suite cell
+            return self.mixture.run(policy, self.episode, count, self.stream, self.rng)
         cases = [Case("train", self.episode + i, self.stream) for i in range(count)]
-        return run_episodes(self.episode_config(), self.policy("sample", self.behaviour), cases, self.rng, count)
+        return run_episodes(self.cfg, policy, cases, self.rng, count)
 
     def store(self, rec: EpisodeRecord) -> None:
         """Algorithm 3 lines 12-13: only a qualified episode enters E, with Eq. 19 targets from theta'_v now.

@@ -10,6 +10,7 @@ import torch.nn.functional as F
 
 from crowdplan.config import Config
 from crowdplan.envs.rewards import step_discount
+from crowdplan.parallel_rollout import run_chunks
 from crowdplan.policies.base import Observation, Policy
 from crowdplan.rollout import Case, EpisodeRecord, run_episodes
 from crowdplan.training.common import flushing_denormals, qualified
@@ -20,7 +21,14 @@ from crowdplan.types import R_VPREF
 
 
 def collect_demonstrations(
-    cfg: Config, policy: Policy, n_episodes: int, seed: int, rng: np.random.Generator, batch_size: int = 16, bar=None
+    cfg: Config,
+    policy: Policy,
+    n_episodes: int,
+    seed: int,
+    rng: np.random.Generator,
+    batch_size: int = 16,
+    bar=None,
+    workers: int = 1,
 ) -> list[EpisodeRecord]:
     """Run a demonstrator on training cases; keep qualified episodes (goal or collision).
 
@@ -28,11 +36,23 @@ def collect_demonstrations(
     quick budgets) the timed-out episodes are kept instead: the student still learns the
     teacher's choices, and its critic the returns those choices earned until the time
     limit. :func:`only_timeouts` tells the caller, which records it in the run.
+
+    The cases run in fixed chunks of ``batch_size``, each to its end, so a chunk's records
+    do not depend on which process runs it: ``workers > 1`` spreads the chunks over that
+    many processes and returns the same records. The teachers (DVL, ORCA) decide
+    deterministically; a worker's ``rng`` is its own, so a teacher that drew from it would
+    not be reproduced.
     """
     cases = [Case("train", i, seed) for i in range(n_episodes)]
-    recs = run_episodes(
-        cfg, policy, cases, rng, batch_size=batch_size, on_episode=(lambda _r: bar.update(1)) if bar else None
-    )
+    chunks = [cases[i : i + batch_size] for i in range(0, len(cases), batch_size)]
+    recs: list[EpisodeRecord] = []
+    if workers > 1 and len(chunks) > 1:
+        recs = run_chunks(cfg, policy, chunks, workers, on_chunk=(lambda part: bar.update(len(part))) if bar else None)
+    else:
+        for chunk in chunks:
+            recs += run_episodes(
+                cfg, policy, chunk, rng, batch_size=batch_size, on_episode=(lambda _r: bar.update(1)) if bar else None
+            )
     kept = [r for r in recs if qualified(r)]
     return kept or recs
 

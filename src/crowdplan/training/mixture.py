@@ -25,7 +25,7 @@ from crowdplan.evaluation.benchmark import CELLS, cell_config
 from crowdplan.evaluation.metrics import summarize
 from crowdplan.policies.attention import pad_entities
 from crowdplan.policies.base import Policy
-from crowdplan.rollout import EpisodeRecord, cases_for, run_episodes
+from crowdplan.rollout import Case, EpisodeRecord, cases_for, run_episodes
 from crowdplan.training.common import transitions
 from crowdplan.types import Outcome, joint_state_dim
 
@@ -52,6 +52,17 @@ class Mixture:
     def pick(self, episode: int) -> int:
         """The cell of RL episode ``episode`` (uniform over the cells)."""
         return int(np.random.default_rng([self.seed, _SALT, episode]).integers(len(self.names)))
+
+    def run(self, policy: Policy, first: int, count: int, stream: int, rng: np.random.Generator) -> list[EpisodeRecord]:
+        """RL episodes ``first..first+count-1``, each in its cell; a cell's episodes side by side, in order."""
+        cells: dict[int, list[int]] = {}
+        for episode in range(first, first + count):
+            cells.setdefault(self.pick(episode), []).append(episode)
+        records: dict[int, EpisodeRecord] = {}
+        for cell, episodes in cells.items():  # cells in the order of their first episode
+            cases = [Case("train", e, stream) for e in episodes]
+            records.update(zip(episodes, run_episodes(self.configs[cell], policy, cases, rng, len(cases)), strict=True))
+        return [records[e] for e in range(first, first + count)]
 
     def validate(self, policy: Policy, n_cases: int) -> dict:
         """Greedy validation over the cells, ``n_cases`` in all (at least one per cell); means over the cells."""

@@ -24,6 +24,7 @@ def train(
     overwrite: bool = False,
     teacher: str | Path | None = None,
     progress: bool = True,
+    workers: int = 1,
 ) -> Path:
     """Train ``algo`` (``dvl`` or ``a2cmp``) and return the best checkpoint's path.
 
@@ -31,6 +32,7 @@ def train(
         teacher: A2CMP with imitation: the DVL run folder or checkpoint that demonstrates
             (the shipped DVL when None for a new run, the recorded teacher on resume); unused
             for DVL, A2CMP without imitation or a warm start.
+        workers: processes that collect A2CMP's demonstrations; the records, so the run, are the same for any.
     """
     run_dir = Path(run_dir)
     if algo == "dvl":
@@ -50,7 +52,14 @@ def train(
             info = {"teacher": teacher_record(path, run_dir)}
             teacher_policy = make_policy("dvl", cfg, path)
     return A2CMPTrainer(
-        cfg, run_dir, teacher=teacher_policy, resume=resume, overwrite=overwrite, progress=progress, run_info=info
+        cfg,
+        run_dir,
+        teacher=teacher_policy,
+        resume=resume,
+        overwrite=overwrite,
+        progress=progress,
+        run_info=info,
+        workers=workers,
     ).train()
 
 
