@@ -101,26 +101,11 @@ def test_bench_gym_step_quick_prints_the_env_and_the_world_side_by_side(capsys, 
     assert all(float(r[1]) > 0.0 for r in rows[1:])
 
 
-EXPERIENCE = BENCH.parent / "bench_experience_updates.py"
-
-
-def test_bench_experience_updates_times_both_paths_and_checks_they_agree(capsys, monkeypatch):
-    monkeypatch.setattr(sys, "argv", [str(EXPERIENCE), "--quick"])
-    runpy.run_path(str(EXPERIENCE), run_name="__main__")
-    out = capsys.readouterr().out
-    rows = [line.split(" | ") for line in out.splitlines() if line.startswith("| ")]
-    assert [r[0] for r in rows[1:]] == ["| torch", "| numpy"]
-    assert all(float(r[1]) > 0.0 for r in rows[1:])
-    gap = float(out.rsplit(":", 1)[1])
-    assert 0.0 <= gap < 1e-4
-
-
-IMITATION = BENCH.parent / "bench_imitation.py"
-
-
-def test_bench_imitation_times_both_paths_and_checks_they_agree(capsys, monkeypatch):
-    monkeypatch.setattr(sys, "argv", [str(IMITATION), "--quick"])
-    runpy.run_path(str(IMITATION), run_name="__main__")
+@pytest.mark.parametrize("script", ["bench_experience_updates.py", "bench_imitation.py"])
+def test_the_numpy_path_benchmarks_time_both_paths_and_check_they_agree(capsys, monkeypatch, script):
+    path = BENCH.parent / script
+    monkeypatch.setattr(sys, "argv", [str(path), "--quick"])
+    runpy.run_path(str(path), run_name="__main__")
     out = capsys.readouterr().out
     rows = [line.split(" | ") for line in out.splitlines() if line.startswith("| ")]
     assert [r[0] for r in rows[1:]] == ["| torch", "| numpy"]
