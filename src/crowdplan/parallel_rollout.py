@@ -13,10 +13,13 @@ import multiprocessing
 import os
 import signal
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
 from crowdplan.config import Config
+from crowdplan.errors import CrowdplanError
 from crowdplan.policies.base import Policy
 from crowdplan.processes import die_with_parent
 from crowdplan.rollout import Case, EpisodeRecord, run_episodes
@@ -54,10 +57,17 @@ def run_chunks(
     """
     ctx = multiprocessing.get_context("spawn")
     recs: list[EpisodeRecord] = []
-    # Leaving the block terminates the workers: an error or Ctrl-C here never waits for the other chunks.
-    with ctx.Pool(min(workers, len(chunks)), _start_worker, (policy, os.getpid())) as pool:
-        for part in pool.imap(_run_chunk, [(cfg, chunk) for chunk in chunks]):
+    n = min(workers, len(chunks))
+    pool = ProcessPoolExecutor(n, mp_context=ctx, initializer=_start_worker, initargs=(policy, os.getpid()))
+    try:
+        for part in pool.map(_run_chunk, [(cfg, chunk) for chunk in chunks]):
             recs += part
             if on_chunk is not None:
                 on_chunk(part)
+    except BrokenProcessPool:
+        raise CrowdplanError(
+            "a worker process died while running episodes (out of memory, or killed); rerun with --workers 1"
+        ) from None
+    finally:  # on an error or Ctrl-C, wait only for the chunks already running (a second or two each)
+        pool.shutdown(wait=True, cancel_futures=True)
     return recs
