@@ -38,6 +38,9 @@ def import_ray() -> ModuleType:
 def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iterator[ModuleType]:
     """Ray connected for the duration: a cluster at ``address``, else a local instance of ``num_cpus`` CPUs.
 
+    Without ``address`` the cluster named by ``RAY_ADDRESS`` is used, as Ray itself would;
+    with neither, a new local instance starts even when a ``ray start`` cluster runs on this
+    machine (plain ``ray.init()`` would join that cluster and then refuse ``num_cpus``).
     An instance that is already running in this process (a test fixture, a notebook) is used
     as it is and left running.
     """
@@ -47,11 +50,13 @@ def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iter
         return
     # Set before a worker imports numpy: one BLAS/OpenMP thread per one-CPU task.
     env = {"runtime_env": {"env_vars": dict.fromkeys(THREAD_VARS, "1")}, "logging_level": logging.WARNING}
+    address = address or os.environ.get("RAY_ADDRESS") or None
     if address:
         check_reachable(address)
         ray.init(address=address, log_to_driver=False, **env)
     else:
-        ray.init(num_cpus=num_cpus or os.cpu_count() or 1, include_dashboard=False, log_to_driver=False, **env)
+        cpus = num_cpus or os.cpu_count() or 1
+        ray.init(address="local", num_cpus=cpus, include_dashboard=False, log_to_driver=False, **env)
     try:
         yield ray
     finally:
