@@ -12,6 +12,7 @@ from crowdplan.cli.common import (
     positive_int,
     refuse_settings_on_resume,
 )
+from crowdplan.errors import CrowdplanError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -47,6 +48,10 @@ def run(args: argparse.Namespace) -> int:
     from crowdplan.training.runs import RunDirError
     from crowdplan.training.train import train
 
+    if args.workers > 1 and (args.algo == "dvl" or args.no_il or args.init):
+        raise CrowdplanError(
+            "--workers spreads A2CMP's demonstrations over processes, and this run collects none; drop --workers"
+        )
     if args.resume:
         run_dir = Path(args.resume)
         refuse_settings_on_resume(args, str(run_dir), ("seed", "no_il", "init"))
