@@ -6,7 +6,8 @@ One table, one row per algorithm:
 - IL epoch: one imitation epoch over 10,000 samples (minibatches of the config's size);
 - RL episode: one early RL episode of the default schedule, split into acting (the
   episode and storing it) and learning (the minibatches that follow it). The trainer's
-  own ``optimise`` is timed, so the figures follow the code as it changes;
+  own ``optimise`` is timed, so the figures follow the code as it changes; the
+  ``--workers 2`` row steps the ensemble's last member in a second process;
 - decision: one ``act`` at batch 1 on test-case states, with the shipped weights.
 
 Every figure is the best of ``--repeats`` runs, because the machine is shared: the
@@ -33,12 +34,15 @@ from bench_policies import _states, latency  # noqa: E402
 IL_SAMPLES = 10_000
 CROWDNAV = {  # (RL episode, decision), as measured on this machine's kind
     "dvl": ("CADRL 0.78-0.90 s", "CADRL 33-36 ms"),
+    "dvl, --workers 2": ("CADRL 0.78-0.90 s", "CADRL 33-36 ms"),
     "sarl": ("SARL 3.5 s", "SARL 43-69 ms"),
     "a2cmp": ("-", "-"),
     "a2cmp, act_batch 1": ("-", "-"),
 }
+WORKERS = {"dvl, --workers 2": 2}  # processes, where not 1
 VARIANTS = {  # config overrides on top of the default config
     "dvl": [],
+    "dvl, --workers 2": [],  # the ensemble's last member steps in a second process (docs/speed.md)
     "sarl": ["dvl.ensemble=1", "dvl.value_net=attention"],
     "a2cmp": ["a2cmp.imitation=false"],  # the 50 episodes before a sync acted side by side (docs/speed.md)
     "a2cmp, act_batch 1": ["a2cmp.imitation=false", "a2cmp.act_batch=1"],  # one by one, as Algorithm 3
@@ -128,8 +132,9 @@ def trainer_for(name: str, overrides: list[str], run_dir: str):
         tr = A2CMPTrainer(cfg, run_dir, progress=False)
         tr.stage = "rl"
     else:
-        tr = DVLTrainer(cfg, run_dir, progress=False)
+        tr = DVLTrainer(cfg, run_dir, progress=False, workers=WORKERS.get(name, 1))
         tr.imitation()  # fills the replay memory, as the RL phase starts
+        tr.optimise(1)  # starts a worker process (about 2 s) before anything is timed
     return tr
 
 
@@ -163,6 +168,7 @@ def main() -> None:
             act, learn = rl_episode(tr, episodes, repeats)
             ms = latency(make_policy(name.split(",")[0], cfg), states, cfg.sim.time_step_s, repeats) * 1e3
             rows.append((name, il, act, learn, ms))
+            tr.release()  # ends a worker process
     print(f"best of {repeats} repeats; RL: {episodes} early episodes per repeat; IL epoch: {il_samples} samples")
     print(
         "| algorithm | IL epoch (s) | RL episode: acting (s) | learning (s) | total (s) | CrowdNav RL episode "

@@ -28,12 +28,12 @@ def test_bench_training_quick_prints_one_row_per_algorithm_with_crowdnav_beside(
     monkeypatch.setattr(sys, "argv", [str(TRAINING), "--quick"])
     runpy.run_path(str(TRAINING), run_name="__main__")
     rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
-    assert [r[0] for r in rows[1:]] == ["| dvl", "| sarl", "| a2cmp", "| a2cmp, act_batch 1"]
+    assert [r[0] for r in rows[1:]] == ["| dvl", "| dvl, --workers 2", "| sarl", "| a2cmp", "| a2cmp, act_batch 1"]
     for r in rows[1:]:
         il, act, learn, total = (float(x) for x in r[1:5])
         assert min(il, act, learn) > 0.0 and abs(total - act - learn) < 2e-3
         assert float(r[6]) > 0.0
-    assert rows[1][5] == "CADRL 0.78-0.90 s" and rows[2][7].startswith("SARL 43-69 ms")
+    assert rows[1][5] == "CADRL 0.78-0.90 s" and rows[3][7].startswith("SARL 43-69 ms")
 
 
 SWEEP = BENCH.parent / "bench_sweep.py"

@@ -132,7 +132,8 @@ class Pipeline:
         )
 
     def _stage_dvl(self) -> None:
-        self._train("dvl", self.out / "dvl", self.cfg)
+        # A second process steps one ensemble member; it shares a core with the ablation until that is done.
+        self._train("dvl", self.out / "dvl", self.cfg, workers=2 if self.parallel else 1)
 
     def _stage_a2cmp(self) -> None:
         # The demonstrations take both cores once the ablation beside DVL is done (the same records on any).

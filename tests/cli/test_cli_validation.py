@@ -41,7 +41,7 @@ def assert_one_line_error(argv, capsys, fragment: str) -> str:
         (["report", "x", "--max-frames", "1"], "--max-frames: expected an integer of at least 2"),
         (["plot", "x", "--tolerance", "inf"], "--tolerance"),
         (["demo", "--episodes", "0"], "--episodes: expected a positive integer"),
-        (["train", "dvl", "--workers", "2"], "--workers spreads A2CMP's demonstrations"),
+        (["train", "a2cmp", "--init", "runs/x", "--workers", "2"], "--workers spreads A2CMP's demonstrations"),
         (["train", "a2cmp", "--no-il", "--workers", "2"], "this run collects none; drop --workers"),
         (["train", "a2cmp", "--workers", "0"], "--workers: expected a positive integer"),
         (["evaluate", "--no-such-flag"], "unrecognized arguments"),

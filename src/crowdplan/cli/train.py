@@ -36,7 +36,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--workers",
         type=positive_int,
         default=1,
-        help="A2CMP: processes that collect the demonstrations (the run is the same for any number)",
+        help="processes that collect the demonstrations and, for DVL, act the RL episodes ahead of the "
+        "learning (dvl.act_ahead); the run is the same for any number",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_args(p)
@@ -48,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     from crowdplan.training.runs import RunDirError
     from crowdplan.training.train import train
 
-    if args.workers > 1 and (args.algo == "dvl" or args.no_il or args.init):
+    if args.workers > 1 and args.algo == "a2cmp" and (args.no_il or args.init):
         raise CrowdplanError(
             "--workers spreads A2CMP's demonstrations over processes, and this run collects none; drop --workers"
         )

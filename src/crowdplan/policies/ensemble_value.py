@@ -85,8 +85,26 @@ class EnsembleMLP(MLP):
                     grad = grad @ self.weights[i][m].T
             return float(err @ err)
 
-        sq = 0.0
-        for m in range(k):  # summed in member order
-            sq += member(m)
+        self.member_sq = [member(m) for m in range(k)]  # each member's sum of squared errors, in order
         # The sum of the members' losses, so each member steps exactly as it would alone.
-        return sq / x.shape[1] / k, grads
+        return member_mean(self.member_sq, x.shape[1]), grads
+
+    def members_view(self, start: int, stop: int) -> EnsembleMLP:
+        """Members ``start..stop-1`` as an ensemble of their own that shares these arrays (weights and
+        momentum): its SGD steps move exactly those members, as steps of this whole ensemble would."""
+        if self._momentum is None:  # zeros: a first step's 0.9 * 0 + g is exactly g, as here
+            self._momentum = [np.zeros_like(p) for p in self.parameters()]
+        view = object.__new__(EnsembleMLP)
+        view.input_dim, view.hidden_sizes, view.members = self.input_dim, self.hidden_sizes, stop - start
+        view.weights = [w[start:stop] for w in self.weights]
+        view.biases = [b[start:stop] for b in self.biases]
+        view._momentum = [buf[start:stop] for buf in self._momentum]
+        return view
+
+
+def member_mean(member_sq: list[float], rows: int) -> float:
+    """The ensemble's loss from its members' sums of squared errors, added in member order."""
+    sq = 0.0
+    for v in member_sq:
+        sq += v
+    return sq / rows / len(member_sq)

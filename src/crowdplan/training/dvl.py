@@ -20,18 +20,16 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from crowdplan.config import Config
-from crowdplan.config.loader import to_toml
 from crowdplan.envs.actions import ActionSet
 from crowdplan.policies.dvl import DVLPolicy
+from crowdplan.policies.ensemble_value import EnsembleMLP, member_mean
 from crowdplan.policies.exploration import EpsilonGreedy
 from crowdplan.policies.features import mirror_features, value_features, value_input_dim
 from crowdplan.policies.loading import build_value_net
 from crowdplan.policies.orca import OrcaPolicy
 from crowdplan.rollout import Case, EpisodeRecord, run_episodes
-from crowdplan.training import checkpoint as ckpt
 from crowdplan.training.common import (
     episode_metrics,
     flushing_denormals,
@@ -41,9 +39,11 @@ from crowdplan.training.common import (
     stream_seed,
     transitions,
 )
+from crowdplan.training.dvl_state import load_state, save_state
 from crowdplan.training.imitation import collect_demonstrations, demonstration_arrays, imitate_value, only_timeouts
 from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import td_targets
+from crowdplan.training.member_worker import MemberWorker, sgd_steps
 from crowdplan.training.memory import ReplayMemory
 
 
@@ -58,9 +58,17 @@ class DVLTrainer(TrainingLoop):
     """Algorithm 1. Build with a config and a run folder, then call :meth:`train`."""
 
     def __init__(
-        self, cfg: Config, run_dir: str | Path, resume: bool = False, overwrite: bool = False, progress: bool = True
+        self,
+        cfg: Config,
+        run_dir: str | Path,
+        resume: bool = False,
+        overwrite: bool = False,
+        progress: bool = True,
+        workers: int = 1,
     ) -> None:
         self.cfg, self.dc = cfg, cfg.dvl
+        self.workers = workers  # processes for the demonstrations and the ensemble's members; 1: this one
+        self.members_worker: MemberWorker | None = None
         self.schedule, self.label = cfg.dvl, "dvl"
         self.run_dir = self.open_run_dir(run_dir, cfg, "dvl", resume, overwrite)
         self.progress = progress
@@ -138,7 +146,13 @@ class DVLTrainer(TrainingLoop):
         )
         bar = progress_bar(self.dc.il_episodes, 0, "dvl demonstrations (ORCA)", self.progress)
         recs = collect_demonstrations(
-            cfg, demo_orca, self.dc.il_episodes, stream_seed(cfg.seed, "orca_demos"), self.rng, bar=bar
+            cfg,
+            demo_orca,
+            self.dc.il_episodes,
+            stream_seed(cfg.seed, "orca_demos"),
+            self.rng,
+            bar=bar,
+            workers=self.workers,
         )
         bar.close()
         return recs  # not empty: the config asks for at least 1 (config/limits.py)
@@ -157,28 +171,65 @@ class DVLTrainer(TrainingLoop):
             self._push(**transitions(rec, self._encode, self.cfg))
 
     def optimise(self, n_batches: int) -> float:
-        """Minibatch TD regression toward r + gamma V_target(s') (Algorithm 1 lines 9-11)."""
+        """Minibatch TD regression toward r + gamma V_target(s') (Algorithm 1 lines 9-11).
+
+        With ``workers > 1`` the ensemble's last members step in a second process meanwhile
+        (:mod:`crowdplan.training.member_worker`): the same steps, so the same weights.
+        """
         if len(self.memory) == 0:
             return float("nan")
+        lr, mom = self.dc.rl_lr, self.dc.momentum
+        worker = self._member_worker()
+        if worker is None or n_batches == 0:
+            total = 0.0
+            for _ in range(n_batches):
+                x, y = self._minibatch()
+                with flushing_denormals():  # the momentum of dead units; forward passes run without
+                    total += self.model.sgd_mse_step(x, y, lr, mom)
+            return total / max(n_batches, 1)
+        # The draws do not depend on the weights, so drawing them all first changes nothing.
+        batches = [self._minibatch() for _ in range(n_batches)]
+        xs, ys, f = np.stack([b[0] for b in batches]), np.stack([b[1] for b in batches]), worker.first
+        assert isinstance(self.model, EnsembleMLP), "_member_worker splits only ensembles"
+        view = self.model.members_view(0, f)  # before start: it makes the momentum buffers
+        job = worker.start(self.model, xs[:, f:], ys[:, f:], lr, mom)
+        first = sgd_steps(view, xs[:, :f], ys[:, :f], lr, mom)
+        rest = worker.finish(self.model, job)
         total = 0.0
-        k, size = self.model.members, self.dc.batch_size
-        fields = ("state", "reward", "done", "discount")
-        for _ in range(n_batches):
-            # One minibatch per ensemble member, each against its own target member.
-            slots = self.memory.sample_slots(self.rng, k * size)
-            b = self.memory.take(slots, fields)
-            v_next = self._next_values_at(slots.reshape(k, size))
-            if k == 1:
-                v_next = v_next[0]
-            else:
-                b = {key: v.reshape(k, size, *v.shape[1:]) for key, v in b.items()}
-            y = td_targets(b["reward"], v_next, b["done"], b["discount"])
-            if self.dc.mirrored_training:  # a state and its mirror image share their target
-                flip = self.rng.random(b["state"].shape[:-1]) < 0.5
-                b["state"] = np.where(flip[..., None], mirror_features(b["state"]), b["state"])
-            with flushing_denormals():  # the momentum of dead units; forward passes run without
-                total += self.model.sgd_mse_step(b["state"], y, self.dc.rl_lr, self.dc.momentum)
+        for a, b in zip(first, rest, strict=True):
+            total += member_mean(a + b, self.dc.batch_size)
         return total / max(n_batches, 1)
+
+    def _minibatch(self) -> tuple[np.ndarray, np.ndarray]:
+        """One minibatch per ensemble member, each against its own target member: rows (K, B, d), targets (K, B)."""
+        k, size = self.model.members, self.dc.batch_size
+        slots = self.memory.sample_slots(self.rng, k * size)
+        b = self.memory.take(slots, ("state", "reward", "done", "discount"))
+        v_next = self._next_values_at(slots.reshape(k, size))
+        if k == 1:
+            v_next = v_next[0]
+        else:
+            b = {key: v.reshape(k, size, *v.shape[1:]) for key, v in b.items()}
+        y = td_targets(b["reward"], v_next, b["done"], b["discount"])
+        if self.dc.mirrored_training:  # a state and its mirror image share their target
+            flip = self.rng.random(b["state"].shape[:-1]) < 0.5
+            b["state"] = np.where(flip[..., None], mirror_features(b["state"]), b["state"])
+        return b["state"], y
+
+    def _member_worker(self) -> MemberWorker | None:
+        """The process stepping the ensemble's last members, when ``workers > 1`` and there are members to split."""
+        if self.members_worker is None and self.workers > 1 and isinstance(self.model, EnsembleMLP):
+            if self.model.members > 1:
+                # The first half (rounded up) here: measured faster than the other way round (docs/speed.md).
+                self.members_worker = MemberWorker(first=(self.model.members + 1) // 2)
+        return self.members_worker
+
+    def release(self) -> None:
+        """Give up the run folder's lock and end the members' process."""
+        if self.members_worker is not None:
+            self.members_worker.close()
+            self.members_worker = None
+        super().release()
 
     def _next_values_at(self, slots: np.ndarray) -> np.ndarray:
         """V_target(s') of the memory rows ``slots`` (K, B) for member k's row k: (K, B).
@@ -234,56 +285,9 @@ class DVLTrainer(TrainingLoop):
         """What validation scores and checkpoints ship (the policy ``load_policy`` rebuilds)."""
         return self.policy(mirror=self.dc.mirrored_decisions)
 
-    # -- checkpoints -------------------------------------------------------------------------
+    # -- checkpoints (crowdplan.training.dvl_state) --------------------------------------------
     def _save(self, which: str) -> None:
-        def t(arrays: dict, prefix: str) -> dict:
-            return {f"{prefix}{k}": torch.from_numpy(np.ascontiguousarray(v)) for k, v in arrays.items()}
-
-        tensors = t(self.model.state_dict(), "model.")
-        meta = {
-            "kind": "dvl",
-            "input_dim": self.model.input_dim,
-            "hidden_sizes": list(self.model.hidden_sizes),
-            "value_net": self.dc.value_net,
-            "ensemble": self.model.members,
-            **({"architecture": arch} if (arch := self.model.architecture()) is not None else {}),
-            "config_toml": to_toml(self.cfg),
-            "episode": self.episode,
-            "stage": self.stage,
-            "best_validation": self.best,
-            "seed": self.cfg.seed,
-        }
-        if which == "last":
-            tensors.update(t(self.target.state_dict(), "target."))
-            tensors.update(t(self.model.optimizer_state(), "optim."))
-            tensors.update(t(self.memory.state_arrays(), "memory."))
-            if self.next_values is not None:  # in memory order, so a resumed run reuses the same values
-                order = self.memory.state_order()
-                tensors["next_values"] = torch.from_numpy(np.ascontiguousarray(self.next_values[:, order]))
-            meta.update(
-                {
-                    "rng": ckpt.rng_to_json(self.rng),
-                    "elapsed_s": self.elapsed_s,
-                    "il_summary": self.il_summary,
-                }
-            )
-        ckpt.save_checkpoint(self.run_dir / "checkpoints" / f"{which}.safetensors", tensors, meta)
+        save_state(self, which)
 
     def _load(self, path: Path) -> None:
-        tensors, meta = ckpt.load_checkpoint(path, kind="dvl")
-
-        def a(prefix: str) -> dict:
-            return {k: v.numpy() for k, v in ckpt.unprefixed(prefix, tensors).items()}
-
-        self.model.load_state_dict(a("model."), a("optim."))
-        self.target.load_state_dict(a("target."))
-        self.memory.load_arrays(a("memory."))
-        self.next_values = None
-        v = tensors["next_values"].numpy() if "next_values" in tensors else None
-        if v is not None and v.shape[1] == len(self.memory):  # slots 0..size-1 after load_arrays, oldest first
-            self.next_values = np.zeros((v.shape[0], self.memory.capacity), dtype=np.float32)
-            self.next_values[:, : v.shape[1]] = v
-        self.rng = ckpt.rng_from_json(meta["rng"])
-        self.episode, self.stage, self.best = meta["episode"], meta["stage"], meta["best_validation"]
-        self.elapsed_s = meta.get("elapsed_s", 0.0)
-        self.il_summary = meta.get("il_summary")
+        load_state(self, path)

@@ -32,13 +32,14 @@ def train(
         teacher: A2CMP with imitation: the DVL run folder or checkpoint that demonstrates
             (the shipped DVL when None for a new run, the recorded teacher on resume); unused
             for DVL, A2CMP without imitation or a warm start.
-        workers: processes that collect A2CMP's demonstrations; the records, so the run, are the same for any.
+        workers: processes that collect the demonstrations and act DVL's RL episodes ahead
+            (``dvl.act_ahead``); the records, so the run, are the same for any number.
     """
     run_dir = Path(run_dir)
     if algo == "dvl":
         from crowdplan.training.dvl import DVLTrainer
 
-        return DVLTrainer(cfg, run_dir, resume=resume, overwrite=overwrite, progress=progress).train()
+        return DVLTrainer(cfg, run_dir, resume=resume, overwrite=overwrite, progress=progress, workers=workers).train()
     from crowdplan.policies.registry import make_policy
     from crowdplan.training.a2cmp import A2CMPTrainer
 
