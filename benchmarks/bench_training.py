@@ -134,7 +134,8 @@ def trainer_for(name: str, overrides: list[str], run_dir: str):
     else:
         tr = DVLTrainer(cfg, run_dir, progress=False, workers=WORKERS.get(name, 1))
         tr.imitation()  # fills the replay memory, as the RL phase starts
-        tr.optimise(1)  # starts a worker process (about 2 s) before anything is timed
+        if WORKERS.get(name, 1) > 1:
+            tr.optimise(1)  # starts the worker process (about 2 s) before anything is timed
     return tr
 
 

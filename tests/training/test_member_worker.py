@@ -38,8 +38,10 @@ def test_a_members_view_steps_exactly_those_members_of_the_whole_ensemble():
     assert [member_mean(a + b, 9) for a, b in zip(first, rest, strict=True)] == losses
     for p, q in zip([*whole.parameters(), *whole._momentum], [*split.parameters(), *split._momentum], strict=True):
         np.testing.assert_array_equal(p, q)
-    # The view is the arrays, not a copy: stepping it moved split's own members.
-    assert ensemble_of(split.parameters(), split._momentum).members == 3
+    # ensemble_of wraps arrays without copying them, as the worker relies on.
+    wrapped = ensemble_of(split.parameters(), split._momentum)
+    assert (wrapped.members, wrapped.input_dim, wrapped.hidden_sizes) == (3, 7, (6, 5))
+    assert all(a is b for a, b in zip(wrapped.parameters(), split.parameters(), strict=True))
 
 
 def test_the_worker_process_steps_its_members_as_this_process_would():
@@ -84,8 +86,9 @@ def test_dvl_with_two_workers_trains_the_same_run_as_one(tmp_path, mirror):
 def test_a_single_network_has_no_members_to_split(tmp_path):
     cfg = load_config(overrides=[*DVL_TINY, "dvl.ensemble=1", "dvl.rl_episodes=1"])
     trainer = DVLTrainer(cfg, tmp_path / "one", progress=False, workers=2)
+    trainer.imitation()
+    assert trainer._member_worker() is None  # no process is started
     trainer.train()
-    assert trainer.members_worker is None
 
 
 def test_a_worker_that_dies_is_a_one_line_error(tmp_path):

@@ -36,8 +36,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--workers",
         type=positive_int,
         default=1,
-        help="processes that collect the demonstrations and, for DVL, act the RL episodes ahead of the "
-        "learning (dvl.act_ahead); the run is the same for any number",
+        help="processes that collect the demonstrations and, for DVL, step one ensemble member beside the "
+        "others; the run is the same for any number",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_args(p)

@@ -218,10 +218,10 @@ class DVLTrainer(TrainingLoop):
 
     def _member_worker(self) -> MemberWorker | None:
         """The process stepping the ensemble's last members, when ``workers > 1`` and there are members to split."""
-        if self.members_worker is None and self.workers > 1 and isinstance(self.model, EnsembleMLP):
-            if self.model.members > 1:
-                # The first half (rounded up) here: measured faster than the other way round (docs/speed.md).
-                self.members_worker = MemberWorker(first=(self.model.members + 1) // 2)
+        splittable = isinstance(self.model, EnsembleMLP) and self.model.members > 1
+        if self.members_worker is None and self.workers > 1 and splittable:
+            # The first half (rounded up) here: measured faster than the other way round (docs/speed.md).
+            self.members_worker = MemberWorker(first=(self.model.members + 1) // 2)
         return self.members_worker
 
     def release(self) -> None:

@@ -32,8 +32,8 @@ def train(
         teacher: A2CMP with imitation: the DVL run folder or checkpoint that demonstrates
             (the shipped DVL when None for a new run, the recorded teacher on resume); unused
             for DVL, A2CMP without imitation or a warm start.
-        workers: processes that collect the demonstrations and act DVL's RL episodes ahead
-            (``dvl.act_ahead``); the records, so the run, are the same for any number.
+        workers: processes that collect the demonstrations and, for DVL, step one ensemble member
+            beside the others; the run is the same for any number.
     """
     run_dir = Path(run_dir)
     if algo == "dvl":
