@@ -30,6 +30,7 @@ from crowdplan.config import ConfigError, WorldConfig, config_from_dict, load_co
         ({"group_size": 0}, "world.group_size: must be between 1 and 5"),
         ({"tracks_file": 3}, "world.tracks_file: expected a string"),
         ({"tracks_frame_s": 0}, "world.tracks_frame_s: must lie in (0, 60] seconds"),
+        ({"tracks_centre": 1}, "world.tracks_centre: expected true or false"),
         ({"human_v_pref_range": [1.0, 20.0]}, "world.human_v_pref_range: high must be at most 10"),
         ({"obstacles": [[0, 0, 1e6, 0]]}, "world.obstacles[0]: coordinates lie within +-1000 m"),
         ({"obstacles": [[0, 0, 1, 0]] * 201}, "world.obstacles: at most 200 obstacles"),
@@ -58,6 +59,7 @@ def test_every_key_round_trips_through_toml(tmp_path):
         group_size=2,
         tracks_file="t.txt",
         tracks_frame_s=0.5,
+        tracks_centre=True,
     )
     changed = {
         f.name for f in dataclasses.fields(WorldConfig) if getattr(world, f.name) != getattr(WorldConfig(), f.name)

@@ -1,6 +1,7 @@
 """Obstacle scenes and mixed crowds: every drawn episode is valid, impossible requests are one-line errors."""
 
 import dataclasses
+import os
 
 import numpy as np
 import pytest
@@ -183,3 +184,27 @@ def test_a_user_tracks_file_and_its_frame_period(tmp_path):
     spec = sample_episode(case_rng("test", 0), SimConfig(n_humans=1), "test", world)
     steps = np.diff(spec.human_tracks[0], axis=0)
     np.testing.assert_allclose(steps, np.tile([0.125, 0.0], (len(steps), 1)))  # 0.5 m/s at 0.25 s steps
+
+
+def test_tracks_centre_moves_a_recording_onto_the_crossing(tmp_path):
+    path = tmp_path / "far.txt"  # a recording in its camera's frame, 20 m from the crossing
+    path.write_text("".join(f"{10 * k} 1 {18.0 + 0.4 * k} 22.0\n{10 * k} 2 22.0 {18.0 + 0.4 * k}\n" for k in range(11)))
+    world = WorldConfig(human_models=("replay",), model_shares=(1.0,), tracks_file=str(path))
+    raw = sample_episode(case_rng("test", 0), SimConfig(n_humans=1), "test", world)
+    assert raw.human_tracks[0].min() > 17.0  # as recorded
+    centred = dataclasses.replace(world, tracks_centre=True)
+    spec = sample_episode(case_rng("test", 0), SimConfig(n_humans=1), "test", centred)
+    every = np.concatenate([t for t in spec.human_tracks])
+    assert np.abs(every).max() <= 2.0 + 1e-9  # the bounding box [18, 22]^2 now spans [-2, 2]^2
+    np.testing.assert_allclose(spec.human_tracks[0], raw.human_tracks[0] - 20.0)  # the same draw, shifted
+
+
+def test_an_edited_tracks_file_is_read_again(tmp_path):
+    path = tmp_path / "walk.txt"
+    world = WorldConfig(human_models=("replay",), model_shares=(1.0,), tracks_file=str(path))
+    path.write_text("0 1 0.0 3.0\n10 1 0.4 3.0\n")
+    first = sample_episode(case_rng("test", 0), SimConfig(n_humans=1), "test", world)
+    path.write_text("0 1 0.0 -3.0\n10 1 0.4 -3.0\n")
+    os.utime(path, ns=(path.stat().st_atime_ns, path.stat().st_mtime_ns + 10**9))
+    second = sample_episode(case_rng("test", 0), SimConfig(n_humans=1), "test", world)
+    assert first.human_tracks[0][0, 1] == 3.0 and second.human_tracks[0][0, 1] == -3.0

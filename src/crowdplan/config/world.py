@@ -48,6 +48,8 @@ class WorldConfig:
     group_size: int = 1  # humans walk in groups of this many (same speed, side by side, one goal); 1: alone
     tracks_file: str = ""  # replay humans: ETH/UCY text file (frame, id, x, y); empty: the shipped example
     tracks_frame_s: float = 0.4  # replay humans: seconds between frames of tracks_file (ETH/UCY: 0.4)
+    tracks_centre: bool = False  # replay humans: move the tracks' bounding box to be centred on (0, 0), the crossing's
+    # centre (recordings are in their camera's frame); false: as recorded
 
     def __post_init__(self) -> None:
         _check(self.scene in SCENES, "scene", f"{self.scene!r} is not one of {', '.join(SCENES)}")

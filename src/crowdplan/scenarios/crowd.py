@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 
@@ -42,12 +43,26 @@ def model_of_each(world: WorldConfig, sim: SimConfig, n: int) -> np.ndarray:
     return np.repeat([HUMAN_MODELS.index(m) for m in world.human_models], counts)
 
 
-@lru_cache(maxsize=8)
-def _tracks(path: str, frame_s: float, dt: float) -> tuple[np.ndarray, ...]:
+def _tracks(path: str, frame_s: float, dt: float, centre: bool) -> tuple[np.ndarray, ...]:
     if not path:
         with resources.as_file(resources.files("crowdplan") / "data" / EXAMPLE_TRACKS) as p:
-            return tuple(load_tracks(p, frame_s, dt))
-    return tuple(load_tracks(path, frame_s, dt))
+            return _parsed(str(p), p.stat().st_mtime_ns, frame_s, dt, centre)
+    stamp = Path(path).stat().st_mtime_ns if Path(path).is_file() else -1  # a missing file: read_tracks says so
+    return _parsed(path, stamp, frame_s, dt, centre)
+
+
+@lru_cache(maxsize=8)
+def _parsed(path: str, stamp: int, frame_s: float, dt: float, centre: bool) -> tuple[np.ndarray, ...]:
+    """A tracks file read once per process (a recording of thousands of rows takes tens of ms to parse);
+    ``stamp`` (its modification time) makes an edited file be read again. The arrays are read-only."""
+    tracks = load_tracks(path, frame_s, dt)
+    if centre:
+        every = np.concatenate(tracks)
+        middle = (every.min(axis=0) + every.max(axis=0)) / 2
+        tracks = [t - middle for t in tracks]
+    for t in tracks:
+        t.setflags(write=False)
+    return tuple(tracks)
 
 
 _GRAPHS: dict[tuple[bytes, float], RouteGraph] = {}
@@ -133,7 +148,7 @@ def sample_world_episode(rng: np.random.Generator, sim: SimConfig, world: WorldC
     for i in range(n):
         v_pref[i] = v_pref[group[i]]  # a group walks at its first member's pace
     replay = np.flatnonzero(model == _REPLAY)
-    pool = _tracks(world.tracks_file, world.tracks_frame_s, sim.time_step_s) if len(replay) else ()
+    pool = _tracks(world.tracks_file, world.tracks_frame_s, sim.time_step_s, world.tracks_centre) if len(replay) else ()
     for _ in range(SCENE_TRIES):
         starts, goals, routes, tracks = _place(
             rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, group, pool
