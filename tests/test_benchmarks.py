@@ -194,3 +194,14 @@ def test_eth_ucy_replay_without_files_is_a_one_line_error(tmp_path, capsys, monk
     with pytest.raises(SystemExit) as done:
         runpy.run_path(str(REPLAY), run_name="__main__")
     assert done.value.code == 2 and "no *.txt file" in capsys.readouterr().err
+
+
+def test_eth_ucy_replay_refuses_an_unwritable_table_before_it_runs(tmp_path, capsys, monkeypatch):
+    (tmp_path / "a.txt").write_text("0 1 0.0 3.0\n10 1 0.4 3.0\n")
+    argv = [str(REPLAY), "--data", str(tmp_path), "--md", str(tmp_path / "missing" / "t.md")]
+    monkeypatch.setattr(sys, "argv", argv)
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(REPLAY), run_name="__main__")
+    captured = capsys.readouterr()
+    assert done.value.code == 2 and "cannot write" in captured.err and captured.out == ""
+    assert len(captured.err.strip().splitlines()) == 1

@@ -9,7 +9,7 @@ from crowdplan.config import load_config
 from crowdplan.errors import CrowdplanError
 from crowdplan.policies.ensemble_value import EnsembleMLP, member_mean
 from crowdplan.training.dvl import DVLTrainer
-from crowdplan.training.member_worker import MemberWorker, ensemble_of, sgd_steps
+from crowdplan.training.member_worker import MemberWorker, sgd_steps
 
 DVL_TINY = [
     "dvl.il_episodes=12",
@@ -38,8 +38,8 @@ def test_a_members_view_steps_exactly_those_members_of_the_whole_ensemble():
     assert [member_mean(a + b, 9) for a, b in zip(first, rest, strict=True)] == losses
     for p, q in zip([*whole.parameters(), *whole._momentum], [*split.parameters(), *split._momentum], strict=True):
         np.testing.assert_array_equal(p, q)
-    # ensemble_of wraps arrays without copying them, as the worker relies on.
-    wrapped = ensemble_of(split.parameters(), split._momentum)
+    # on_arrays wraps arrays without copying them, as the worker relies on.
+    wrapped = EnsembleMLP.on_arrays(split.parameters(), split._momentum)
     assert (wrapped.members, wrapped.input_dim, wrapped.hidden_sizes) == (3, 7, (6, 5))
     assert all(a is b for a, b in zip(wrapped.parameters(), split.parameters(), strict=True))
 

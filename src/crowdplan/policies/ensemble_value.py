@@ -94,16 +94,24 @@ class EnsembleMLP(MLP):
         momentum): its SGD steps move exactly those members, as steps of this whole ensemble would."""
         if self._momentum is None:  # zeros: a first step's 0.9 * 0 + g is exactly g, as here
             self._momentum = [np.zeros_like(p) for p in self.parameters()]
-        view = object.__new__(EnsembleMLP)
-        view.input_dim, view.hidden_sizes, view.members = self.input_dim, self.hidden_sizes, stop - start
-        view.weights = [w[start:stop] for w in self.weights]
-        view.biases = [b[start:stop] for b in self.biases]
-        view._momentum = [buf[start:stop] for buf in self._momentum]
-        return view
+        params = [a[start:stop] for a in self.parameters()]
+        return EnsembleMLP.on_arrays(params, [m[start:stop] for m in self._momentum])
+
+    @staticmethod
+    def on_arrays(params: list[np.ndarray], momentum: list[np.ndarray]) -> EnsembleMLP:
+        """An ensemble on stacked arrays ``[W0, b0, W1, b1, ...]`` and their momentum, without copying."""
+        net = object.__new__(EnsembleMLP)
+        net.weights, net.biases, net._momentum = list(params[0::2]), list(params[1::2]), list(momentum)
+        net.members, net.input_dim = params[0].shape[0], params[0].shape[1]
+        net.hidden_sizes = tuple(w.shape[2] for w in net.weights[:-1])
+        return net
 
 
 def member_mean(member_sq: list[float], rows: int) -> float:
-    """The ensemble's loss from its members' sums of squared errors, added in member order."""
+    """The ensemble's loss from its members' sums of squared errors, added in member order.
+
+    A plain loop, not ``sum()``: Python 3.12's ``sum`` compensates float rounding, so it would not
+    give the sequential sum that one process adds (and the bit-identical tests compare)."""
     sq = 0.0
     for v in member_sq:
         sq += v

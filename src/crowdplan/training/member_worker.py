@@ -36,15 +36,6 @@ def _start_worker(parent_pid: int) -> None:
     threadpool_limits(1)
 
 
-def ensemble_of(params: Arrays, momentum: Arrays) -> EnsembleMLP:
-    """An ensemble on stacked arrays ``[W0, b0, W1, b1, ...]`` and their momentum, without copying."""
-    net = object.__new__(EnsembleMLP)
-    net.weights, net.biases, net._momentum = list(params[0::2]), list(params[1::2]), list(momentum)
-    net.members, net.input_dim = params[0].shape[0], params[0].shape[1]
-    net.hidden_sizes = tuple(w.shape[2] for w in net.weights[:-1])
-    return net
-
-
 def sgd_steps(net: EnsembleMLP, x: np.ndarray, y: np.ndarray, lr: float, momentum: float) -> list[list[float]]:
     """``len(x)`` SGD steps, step i on rows ``x[i]`` (K, B, d) toward ``y[i]`` (K, B); each step's member losses."""
     out = []
@@ -57,7 +48,7 @@ def sgd_steps(net: EnsembleMLP, x: np.ndarray, y: np.ndarray, lr: float, momentu
 
 def _run(job: tuple[Arrays, Arrays, np.ndarray, np.ndarray, float, float]):
     params, buffers, x, y, lr, momentum = job
-    net = ensemble_of(params, buffers)
+    net = EnsembleMLP.on_arrays(params, buffers)
     losses = sgd_steps(net, x, y, lr, momentum)
     return net.parameters(), net._momentum, losses
 
