@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/eth_ucy_replay.py --data DIR                  # every *.txt in DIR, 10 walkers, 100 cases
     python benchmarks/eth_ucy_replay.py --data DIR --humans 20 --policies orca,a2cmp_robust,a2cmp_robust+shield
+    python benchmarks/eth_ucy_replay.py --data DIR --scene          # each recording as it happened
 
 crowdplan ships no recorded data (the ETH and UCY recordings have their own terms); bring the
 files in the common ``frame id x y`` text form (Social-GAN's and Trajectron++'s ``raw`` folders use
@@ -12,6 +13,12 @@ while ``--humans`` walkers of the file replay their tracks (``world.human_models
 each from a random frame on, with ``world.tracks_centre = true`` so that the recording's area is
 centred on the crossing. Replayed walkers ignore the robot. A policy named ``P+shield`` runs behind
 the one-step safety shield. Prints one Markdown row per policy: success (collision, timeout).
+
+With ``--scene`` each episode replays a window of the recording as it happened
+(``world.tracks_mode = "scene"``): from a random frame with someone in view, every pedestrian at
+its own time, coming and leaving as recorded, so the crowd is the recording's at that moment (a
+handful to dozens of people). ``--humans`` is then the most slots a window may fill (default 80,
+more than any of the five common files has at once).
 """
 
 from __future__ import annotations
@@ -34,14 +41,15 @@ from crowdplan.policies.registry import make_policy  # noqa: E402
 POLICIES = "straight,orca,dvl,sarl,a2cmp,a2cmp_attention,a2cmp_robust,a2cmp_robust+shield"
 
 
-def replay_overrides(path: Path, humans: int) -> list[str]:
-    """The settings of one column: ``humans`` walkers of ``path``, centred on the crossing."""
+def replay_overrides(path: Path, humans: int, scene: bool = False) -> list[str]:
+    """The settings of one column: ``humans`` walkers (or slots of a scene) of ``path``, centred on the crossing."""
     return [
         f"sim.n_humans={humans}",
         'world.human_models=["replay"]',
         "world.model_shares=[1]",
         f"world.tracks_file={str(path.resolve())!r}".replace("'", '"'),
         "world.tracks_centre=true",
+        f'world.tracks_mode="{"scene" if scene else "walkers"}"',
     ]
 
 
@@ -54,11 +62,14 @@ def _positive(text: str) -> int:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", required=True, help="folder of ETH/UCY text files (frame id x y)")
-    ap.add_argument("--humans", type=_positive, default=10, help="replayed walkers per episode (default 10)")
+    ap.add_argument("--humans", type=_positive, help="replayed walkers per episode (default 10; --scene: slots, 80)")
+    ap.add_argument("--scene", action="store_true", help="replay each recording as it happened (people come and go)")
     ap.add_argument("--episodes", type=int, default=100, help="test cases per file (default 100)")
     ap.add_argument("--policies", default=POLICIES, help=f"comma-separated (default {POLICIES})")
     ap.add_argument("--md", help="also write the table to this Markdown file")
     args = ap.parse_args(argv)
+    if args.humans is None:
+        args.humans = 80 if args.scene else 10
     files = sorted(Path(args.data).glob("*.txt"))
     if not files:
         print(f"eth_ucy_replay: no *.txt file in {args.data!r}; pass --data a folder of ETH/UCY files", file=sys.stderr)
@@ -72,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
             name, shield = spec.removesuffix("+shield"), spec.endswith("+shield")
             cells = []
             for path in files:
-                cfg = load_config(None, replay_overrides(path, args.humans))
+                cfg = load_config(None, replay_overrides(path, args.humans, args.scene))
                 policy = make_policy(name, cfg, crowd="nearest", shield=shield)
                 s = evaluate(cfg, policy, args.episodes, "test", batch_size=10).summary
                 cells.append((s["success_rate"], s["collision_rate"], s["timeout_rate"]))
@@ -83,7 +94,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     digests = ", ".join(f"`{p.name}` (sha256 {hashlib.sha256(p.read_bytes()).hexdigest()[:12]})" for p in files)
     lines = [
-        f"{args.humans} replayed walkers, {args.episodes} test cases per file; success (collision, timeout)",
+        (
+            f"Each recording as it happened, at most {args.humans} pedestrians a window"
+            if args.scene
+            else f"{args.humans} replayed walkers"
+        )
+        + f", {args.episodes} test cases per file; success (collision, timeout)",
         "",
         f"Files: {digests}.",
         "",

@@ -205,3 +205,17 @@ def test_eth_ucy_replay_refuses_an_unwritable_table_before_it_runs(tmp_path, cap
     captured = capsys.readouterr()
     assert done.value.code == 2 and "cannot write" in captured.err and captured.out == ""
     assert len(captured.err.strip().splitlines()) == 1
+
+
+def test_eth_ucy_replay_replays_a_scene_as_it_happened(tmp_path, capsys, monkeypatch):
+    from importlib import resources
+
+    (tmp_path / "a.txt").write_text((resources.files("crowdplan") / "data" / "eth_ucy_example.txt").read_text())
+    argv = [str(REPLAY), "--data", str(tmp_path), "--scene", "--episodes", "2", "--policies", "straight"]
+    monkeypatch.setattr(sys, "argv", argv)
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(REPLAY), run_name="__main__")
+    assert done.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("Each recording as it happened, at most 80 pedestrians a window, 2 test cases per file")
+    assert [line.split(" | ")[0] for line in out.splitlines() if line.startswith("| ")] == ["| policy", "| straight"]

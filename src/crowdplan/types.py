@@ -27,6 +27,9 @@ R_PX, R_PY, R_VX, R_VY, R_RADIUS, R_GX, R_GY, R_VPREF, R_THETA = range(ROBOT_DIM
 HUMAN_FIELDS = ("px", "py", "vx", "vy", "radius")
 HUMAN_DIM = len(HUMAN_FIELDS)
 H_PX, H_PY, H_VX, H_VY, H_RADIUS = range(HUMAN_DIM)
+# A human row with a negative radius is no one: a pedestrian of a replayed scene who has not yet
+# come or has left (world.tracks_mode = "scene"), or the padding of a mixed-size minibatch.
+ABSENT_RADIUS = -1.0
 
 
 def joint_state_dim(n_humans: int) -> int:

@@ -31,6 +31,11 @@ from crowdplan.config import ConfigError, WorldConfig, config_from_dict, load_co
         ({"tracks_file": 3}, "world.tracks_file: expected a string"),
         ({"tracks_frame_s": 0}, "world.tracks_frame_s: must lie in (0, 60] seconds"),
         ({"tracks_centre": 1}, "world.tracks_centre: expected true or false"),
+        ({"tracks_mode": "crowd"}, "world.tracks_mode: 'crowd' is not one of walkers, scene"),
+        (
+            {"tracks_mode": "scene"},
+            'world.tracks_mode: a replayed scene is the whole crowd; set world.human_models = ["replay"]',
+        ),
         ({"human_v_pref_range": [1.0, 20.0]}, "world.human_v_pref_range: high must be at most 10"),
         ({"obstacles": [[0, 0, 1e6, 0]]}, "world.obstacles[0]: coordinates lie within +-1000 m"),
         ({"obstacles": [[0, 0, 1, 0]] * 201}, "world.obstacles: at most 200 obstacles"),
@@ -52,14 +57,15 @@ def test_every_key_round_trips_through_toml(tmp_path):
         corridor_width_m=5.0,
         door_width_m=1.0,
         observed_obstacles=6,
-        human_models=("orca", "replay"),
-        model_shares=(0.7, 0.3),
+        human_models=("replay",),
+        model_shares=(1.0,),
         human_v_pref_range=(0.5, 1.2),
         human_radius_range=(0.25, 0.4),
         group_size=2,
         tracks_file="t.txt",
         tracks_frame_s=0.5,
         tracks_centre=True,
+        tracks_mode="scene",
     )
     changed = {
         f.name for f in dataclasses.fields(WorldConfig) if getattr(world, f.name) != getattr(WorldConfig(), f.name)

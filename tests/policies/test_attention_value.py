@@ -5,6 +5,7 @@ import pytest
 import torch
 
 from crowdplan.policies.attention_value import LAST_RELU, N_HUMAN, N_SELF, STACKS, AttentionValue
+from crowdplan.policies.features import HUMAN_FEATURES
 
 
 def _torch_value(net: AttentionValue, x: np.ndarray):
@@ -30,7 +31,30 @@ def _torch_value(net: AttentionValue, x: np.ndarray):
 
 
 def _batch(b=7, n=4, seed=0):
-    return np.random.default_rng(seed).normal(size=(b, N_SELF + N_HUMAN * n)).astype(np.float32)
+    x = np.random.default_rng(seed).normal(size=(b, N_SELF + N_HUMAN * n)).astype(np.float32)
+    radius = x[:, N_SELF:].reshape(b, n, N_HUMAN)[..., HUMAN_FEATURES.index("radius")]
+    np.abs(radius, out=radius)  # a negative radius is no one (next test)
+    return x
+
+
+def test_rows_of_no_one_change_neither_values_nor_gradients():
+    """Rows of negative radius (absent from a replayed scene, or padding) are left out of the pooling."""
+    net = AttentionValue(np.random.default_rng(5))
+    x, y = _batch(b=6, n=3, seed=6), np.random.default_rng(7).normal(size=6).astype(np.float32)
+    empty = np.zeros((6, 2, N_HUMAN), np.float32)
+    empty[..., HUMAN_FEATURES.index("radius")] = -1.0
+    empty[..., 0] = 0.5  # an absent pedestrian's position is wherever it waits
+    padded = np.concatenate([x, empty.reshape(6, -1)], axis=1)
+    np.testing.assert_allclose(net(padded), net(x), rtol=1e-5, atol=1e-6)
+    loss, grads = net._mse_grads(x, y)
+    loss_p, grads_p = net._mse_grads(padded, y)
+    assert loss_p == pytest.approx(loss, rel=1e-5)
+    for g, h in zip(grads, grads_p, strict=True):
+        np.testing.assert_allclose(h, g, rtol=1e-4, atol=1e-6)
+    nobody = padded.copy()
+    nobody[:, N_SELF:].reshape(6, 5, N_HUMAN)[..., HUMAN_FEATURES.index("radius")] = -1.0
+    none = net(x[:, :N_SELF])  # nobody there pools nothing, as an empty crowd
+    np.testing.assert_allclose(net(nobody), none, rtol=1e-5, atol=1e-6)
 
 
 def test_forward_and_gradients_match_autograd():

@@ -11,7 +11,7 @@ from crowdplan.policies.base import Observation
 from crowdplan.policies.map_aware import MapAware
 from crowdplan.policies.networks import build_network
 from crowdplan.policies.orca import OrcaPolicy
-from crowdplan.policies.shield import Shielded
+from crowdplan.policies.shield import HORIZON_STEPS, Shielded
 from crowdplan.sim.geometry import min_separation
 from crowdplan.sim.obstacles import segments_of, sweep_distance
 
@@ -150,3 +150,26 @@ def test_a_batch_decides_each_row_as_it_would_alone():
         alone = shield.act(obs.select(np.array([i])), np.random.default_rng(0))
         assert out.action_index[i] == alone.action_index[0]
         np.testing.assert_array_equal(out.velocities[i], alone.velocities[0])
+
+
+def test_a_human_crossing_fast_is_avoided_over_the_horizon_not_only_the_next_step():
+    # A human 1.5 m to the side of the robot's path, crossing it at 2 m/s: driving on at full speed clears
+    # the next step but meets the human within the second. A one-step shield lets it through; the
+    # default shield (HORIZON_STEPS) does not, and takes an action that keeps clear for the whole horizon.
+    obs = Observation(_robot([0.0, 0.0], [4.0, 0.0]), _human([0.75, -1.5], [0.0, 2.0]), 0.25)
+    probe = Preferring(_ranked([]))
+    ahead = _fastest_toward_goal(probe, obs)
+    vel = np.array([probe.index_velocity(np.array([k]), obs.robot)[0] for k in range(81)])
+    h = obs.humans[0]
+    soon = [
+        min_separation(obs.robot[0, :2], vel[ahead], 0.3, h[:, :2], h[:, 2:4], h[:, 4], t).min() for t in (0.25, 1.0)
+    ]
+    assert soon[0] >= 0.0 > soon[1]
+    one = Shielded(Preferring(_ranked([ahead])), horizon_steps=1).act(obs, np.random.default_rng(0))
+    assert one.action_index[0] == ahead and not one.extras["shielded"][0]
+    out = Shielded(Preferring(_ranked([ahead]))).act(obs, np.random.default_rng(0))
+    assert out.extras["shielded"][0] and out.action_index[0] != ahead
+    held = min_separation(obs.robot[0, :2], out.velocities[0], 0.3, h[:, :2], h[:, 2:4], h[:, 4], HORIZON_STEPS * 0.25)
+    assert held.min() >= 0.0
+    with pytest.raises(CrowdplanError, match="at least one step"):
+        Shielded(Preferring(_ranked([])), horizon_steps=0)

@@ -14,6 +14,7 @@ from crowdplan.config.limits import MAX_RADIUS_M, MAX_SCENE_M, MAX_SPEED_MPS, Co
 
 SCENES = ("open", "corridor", "room", "random_obstacles")
 HUMAN_MODELS = ("orca", "social_force", "constant_velocity", "standing", "replay")
+TRACKS_MODES = ("walkers", "scene")
 
 
 def _check(cond: bool, key: str, msg: str) -> None:
@@ -50,6 +51,8 @@ class WorldConfig:
     tracks_frame_s: float = 0.4  # replay humans: seconds between frames of tracks_file (ETH/UCY: 0.4)
     tracks_centre: bool = False  # replay humans: move the tracks' bounding box to be centred on (0, 0), the crossing's
     # centre (recordings are in their camera's frame); false: as recorded
+    tracks_mode: str = "walkers"  # replay humans: walkers (each an independent track from a random frame) | scene
+    # (the recording as it happened from a random frame: walkers come and leave; every human must replay)
 
     def __post_init__(self) -> None:
         _check(self.scene in SCENES, "scene", f"{self.scene!r} is not one of {', '.join(SCENES)}")
@@ -86,6 +89,12 @@ class WorldConfig:
         _check_range(self.human_radius_range, "human_radius_range", MAX_RADIUS_M)
         _check(1 <= self.group_size <= 5, "group_size", "must be between 1 and 5")
         _check(0 < self.tracks_frame_s <= 60, "tracks_frame_s", "must lie in (0, 60] seconds")
+        _check(self.tracks_mode in TRACKS_MODES, "tracks_mode", f"{self.tracks_mode!r} is not one of walkers, scene")
+        _check(
+            self.tracks_mode != "scene" or self.human_models == ("replay",),
+            "tracks_mode",
+            'a replayed scene is the whole crowd; set world.human_models = ["replay"] and model_shares = [1.0]',
+        )
 
     @property
     def is_default(self) -> bool:

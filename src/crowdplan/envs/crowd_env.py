@@ -100,7 +100,8 @@ def separation_now(state: CrowdState) -> np.ndarray:
     if state.human_pos.shape[1] == 0:
         return np.full(state.robot_pos.shape[0], np.inf)
     centre = np.linalg.norm(state.human_pos - state.robot_pos[:, None, :], axis=-1)
-    return (centre - state.human_radius - state.robot_radius[:, None]).min(axis=1)
+    gaps = centre - state.human_radius - state.robot_radius[:, None]
+    return np.where(state.human_radius >= 0, gaps, np.inf).min(axis=1)  # absent pedestrians are no one
 
 
 def advance(world: CrowdWorld, action_set: ActionSet, cfg: Config, indices: np.ndarray, kind: str = FLAT):

@@ -14,7 +14,14 @@ import torch
 
 from crowdplan import types as T
 from crowdplan.envs.actions import ActionSet
-from crowdplan.policies.base import Observation, PolicyOutput, check_crowd_size, nearest_humans
+from crowdplan.policies.base import (
+    Observation,
+    PolicyOutput,
+    check_crowd_size,
+    has_absent,
+    nearest_humans,
+    present_first,
+)
 from crowdplan.policies.features import goal_angle, joint_state, joint_state_row, nearest_first
 from crowdplan.policies.networks import ActorCriticNet, NumpyForward
 from crowdplan.sim.geometry import rotate_vectors
@@ -77,6 +84,8 @@ class A2CMPPolicy:
         """Action probabilities (B, K) and state values (B,)."""
         if self.n_humans is not None:
             check_crowd_size(obs, self.n_humans, "A2CMP", nearest=self.crowd == "nearest")
+            if has_absent(obs):  # a replayed scene: the nearest present humans, dummies in empty slots
+                obs = present_first(obs, self.n_humans, dummies=True)
             obs = nearest_humans(obs, self.n_humans)
         if obs.robot.shape[0] == 1 and self.frame == "robot_centric":
             x = np.array([joint_state_row(obs.robot[0], obs.humans[0])], dtype=np.float32)

@@ -24,7 +24,7 @@ from torch import nn
 from crowdplan import types as T
 from crowdplan.policies.networks import numpy_linear
 
-PAD_RADIUS = -1.0  # radius of a padding row: a minibatch of mixed crowd sizes pads each state to one width
+PAD_RADIUS = T.ABSENT_RADIUS  # radius of a padding row: a minibatch of mixed crowd sizes pads each state to one width
 
 
 def pad_entities(x: np.ndarray, width: int) -> np.ndarray:

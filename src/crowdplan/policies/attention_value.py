@@ -76,13 +76,24 @@ class AttentionValue(NumpyRegressor):
             pair = np.concatenate([np.broadcast_to(robot[:, None], (b, n, N_SELF)), humans], -1).reshape(b * n, -1)
             e, cache["embed"] = dense_forward(*self.layers["embed"], pair, LAST_RELU["embed"])
             e3 = e.reshape(b, n, -1)
-            crowd = np.broadcast_to(e3.mean(axis=1, keepdims=True), e3.shape)
+            valid = humans[..., HUMAN_FEATURES.index("radius")] >= 0  # rows of negative radius are no one
+            if valid.all():
+                crowd = np.broadcast_to(e3.mean(axis=1, keepdims=True), e3.shape)
+            else:
+                w = cache["valid"] = valid[..., None].astype(np.float32)
+                mean = (e3 * w).sum(axis=1, keepdims=True) / np.maximum(w.sum(axis=1, keepdims=True), 1.0)
+                crowd = np.broadcast_to(mean, e3.shape)
             score_in = np.concatenate([e3, crowd], -1).reshape(b * n, -1)
             logit, cache["score"] = dense_forward(*self.layers["score"], score_in, LAST_RELU["score"])
             logit = logit.reshape(b, n)
-            logit = logit - logit.max(axis=1, keepdims=True)
-            alpha = np.exp(logit)
-            alpha /= alpha.sum(axis=1, keepdims=True)
+            if valid.all():
+                logit = logit - logit.max(axis=1, keepdims=True)
+                alpha = np.exp(logit)
+                alpha /= alpha.sum(axis=1, keepdims=True)
+            else:  # a state of no one pools nothing
+                logit = np.where(valid, logit, -np.inf)
+                alpha = np.exp(logit - np.maximum(logit.max(axis=1, keepdims=True), -1e30))
+                alpha /= np.maximum(alpha.sum(axis=1, keepdims=True), 1e-30)
             feat, cache["feature"] = dense_forward(*self.layers["feature"], e, LAST_RELU["feature"])
             feat = feat.reshape(b, n, -1)
             pooled = (alpha[..., None] * feat).sum(axis=1)
@@ -120,7 +131,12 @@ class AttentionValue(NumpyRegressor):
             )
             d_score_in = d_score_in.reshape(b, n, -1)
             e_dim = self.sizes["embed"][-1]
-            d_e = d_score_in[..., :e_dim] + d_score_in[..., e_dim:].sum(axis=1, keepdims=True) / n  # mean's share
+            if "valid" in c:  # the crowd mean is over the rows of someone
+                w = c["valid"]
+                share = w * d_score_in[..., e_dim:].sum(axis=1, keepdims=True) / np.maximum(w.sum(1, keepdims=True), 1)
+                d_e = d_score_in[..., :e_dim] + share
+            else:
+                d_e = d_score_in[..., :e_dim] + d_score_in[..., e_dim:].sum(axis=1, keepdims=True) / n  # mean's share
             grads["feature"], d_e_feat = dense_backward(
                 self.layers["feature"][0], c["feature"], d_feat.reshape(b * n, -1), LAST_RELU["feature"]
             )

@@ -8,6 +8,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from crowdplan import types as T
+
 
 @dataclass(frozen=True)
 class Observation:
@@ -86,6 +88,52 @@ def nearest_humans(obs: Observation, n: int) -> Observation:
     order = nearest_first(obs.robot, obs.humans)[:, :n]
     humans = np.take_along_axis(obs.humans, order[..., None], axis=1)
     return dataclasses.replace(obs, humans=humans)
+
+
+DUMMY_DISTANCE_M = 10.0  # a fixed-input network's missing human stands at least this far behind the robot
+DUMMY_RADIUS_M = 0.3  # and has a human's radius
+
+
+def has_absent(obs: Observation) -> bool:
+    """Whether some human row is no one (radius < 0: absent from a replayed scene, or padding)."""
+    return bool(obs.humans.size) and bool((obs.humans[..., T.H_RADIUS] < 0).any())
+
+
+def present_first(obs: Observation, width: int = 0, dummies: bool = False) -> Observation:
+    """Each robot's present humans, nearest first, padded to the most any robot sees (at least ``width``).
+
+    A replayed scene's crowd comes and goes (docs/world.md), and absent humans are
+    rows of negative radius. Networks that pool the crowd ignore such rows, so they
+    pad the rest (``dummies=False``). A fixed-input network has a slot for each of
+    its humans whether or not anyone is there; with ``dummies`` an empty slot is a
+    standing human of :data:`DUMMY_RADIUS_M` far behind the robot, away from its
+    goal (at least :data:`DUMMY_DISTANCE_M` and a metre beyond anyone present, so
+    that it sorts last), where CrowdNav++'s dummy humans of a partly seen crowd
+    also stand.
+    """
+    from crowdplan.policies.features import nearest_first
+
+    humans, robot = obs.humans, obs.robot
+    here = humans[..., T.H_RADIUS] >= 0
+    count = here.sum(axis=1)
+    w = max(int(width), int(count.max(initial=0)))
+    order = nearest_first(robot, np.where(here[..., None], humans, np.inf))  # absent rows sort last
+    out = np.take_along_axis(humans, order[..., None], axis=1)
+    if out.shape[1] < w:
+        out = np.concatenate([out, np.zeros((out.shape[0], w - out.shape[1], T.HUMAN_DIM))], axis=1)
+    out = out[:, :w].copy()
+    empty = np.arange(w)[None, :] >= count[:, None]
+    pos = robot[:, T.R_PX : T.R_PY + 1]
+    away = pos - robot[:, T.R_GX : T.R_GY + 1]
+    norm = np.hypot(away[:, 0], away[:, 1])
+    away = np.where(norm[:, None] > 1e-9, away / np.maximum(norm, 1e-12)[:, None], [0.0, -1.0])
+    dist = np.hypot(*(np.where(here[..., None], humans[..., :2], pos[:, None]) - pos[:, None]).transpose(2, 0, 1))
+    far = np.maximum(DUMMY_DISTANCE_M, dist.max(axis=1, initial=0.0) + DUMMY_RADIUS_M + 1.0)
+    fill = np.zeros((out.shape[0], T.HUMAN_DIM))
+    fill[:, T.H_PX : T.H_PY + 1] = pos + away * far[:, None]
+    fill[:, T.H_RADIUS] = DUMMY_RADIUS_M if dummies else T.ABSENT_RADIUS
+    out = np.where(empty[..., None], fill[:, None, :], out)
+    return dataclasses.replace(obs, humans=out)
 
 
 @runtime_checkable

@@ -19,7 +19,7 @@ from crowdplan.envs.actions import ActionSet
 from crowdplan.envs.rewards import goal_distance, reward_terms, step_discount, total_reward
 from crowdplan.errors import CrowdplanError
 from crowdplan.policies.attention_value import AttentionValue
-from crowdplan.policies.base import Observation, PolicyOutput, ValueNet, check_crowd_size
+from crowdplan.policies.base import Observation, PolicyOutput, ValueNet, check_crowd_size, has_absent, present_first
 from crowdplan.policies.features import (
     HUMAN_FEATURES,
     SELF_FEATURES,
@@ -53,6 +53,8 @@ def lookahead(
     hvel = humans[:, None, :, T.H_VX : T.H_VY + 1]
     if humans.shape[1]:
         gaps = min_separation(pos, vel, radius, hpos, hvel, humans[:, None, :, T.H_RADIUS], time_step_s)
+        if (humans[..., T.H_RADIUS] < 0).any():  # rows of no one (absent from a replayed scene)
+            gaps = np.where(humans[:, None, :, T.H_RADIUS] >= 0, gaps, np.inf)
         dmin = gaps.min(axis=-1)
     else:
         dmin = np.full((b, k), np.inf)
@@ -168,6 +170,8 @@ class DVLPolicy:
         """
         if self.n_humans is not None:  # a fixed-input network
             check_crowd_size(obs, self.n_humans, "DVL", nearest=self.crowd == "nearest")
+        if has_absent(obs):  # a replayed scene: present humans first; a fixed input fills empty slots with dummies
+            obs = present_first(obs, self.n_humans or 0, dummies=self.n_humans is not None)
         dt = obs.time_step_s
         nxt, nxt_h, dmin, reached = lookahead(obs.robot, obs.humans, self.unit_velocities(obs.robot), dt)
         collision = dmin < 0.0

@@ -67,12 +67,15 @@ class OrcaPolicy:
             shapes = maps[i] if maps is not None else ()
             if shapes:
                 pref[i] = self._waypoint_preference(robot[i], shapes)
-            pos = np.concatenate([robot[i : i + 1, T.R_PX : T.R_PY + 1], humans[i, :, T.H_PX : T.H_PY + 1]])
-            vel = np.concatenate([robot[i : i + 1, T.R_VX : T.R_VY + 1], humans[i, :, T.H_VX : T.H_VY + 1]])
+            seen = humans[i]
+            if (seen[:, T.H_RADIUS] < 0).any():  # absent from a replayed scene: no one
+                seen = seen[seen[:, T.H_RADIUS] >= 0]
+            pos = np.concatenate([robot[i : i + 1, T.R_PX : T.R_PY + 1], seen[:, T.H_PX : T.H_PY + 1]])
+            vel = np.concatenate([robot[i : i + 1, T.R_VX : T.R_VY + 1], seen[:, T.H_VX : T.H_VY + 1]])
             # CrowdNav inflates every agent by the safety space, and gives humans the robot's max speed.
-            radius = np.concatenate([[robot[i, T.R_RADIUS]], humans[i, :, T.H_RADIUS]]) + safety
+            radius = np.concatenate([[robot[i, T.R_RADIUS]], seen[:, T.H_RADIUS]]) + safety
             speed = np.full(len(pos), robot[i, T.R_VPREF])
-            prefs = np.concatenate([pref[i : i + 1], humans[i, :, T.H_VX : T.H_VY + 1]])
+            prefs = np.concatenate([pref[i : i + 1], seen[:, T.H_VX : T.H_VY + 1]])
             out[i] = one_step_velocities(self.cfg, obs.time_step_s, pos, vel, radius, speed, prefs, 0, shapes)
         # RVO2's fallback linear program can exceed the max speed slightly when infeasible.
         speed = np.linalg.norm(out, axis=1)

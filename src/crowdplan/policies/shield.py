@@ -1,17 +1,21 @@
-"""A one-step safety shield: the learned policy's most probable action that does not collide next step.
+"""A safety shield: the learned policy's most probable action that does not collide soon.
 
 Why: a learned local planner leaves a few percent of its episodes in collisions it
-could have seen coming one step ahead, with a wall it knows exactly or with a human
-walking straight at it. A robot's safety layer vetoes such commands. The shield
-checks every action of the policy's set over the next control step, as the world
-checks a step (closest approach over the step, :mod:`crowdplan.sim.geometry`; the
-swept path against every obstacle edge, :mod:`crowdplan.sim.obstacles`), with each
-human assumed to keep its observed velocity. It changes a decision only when the
-policy's own choice would collide under that prediction; it then takes the most
-probable action that would not. If every action would, it keeps clear of the walls,
-which are certain, and takes the largest gap to the humans among the actions that
-do (the largest gap of all if none does). Humans who turn within the step can still
-collide: it is a filter, not a guarantee.
+could have seen coming, with a wall it knows exactly or with a human walking
+straight at it. A robot's safety layer vetoes such commands. The shield checks
+every action of the policy's set as the world checks a step (closest approach,
+:mod:`crowdplan.sim.geometry`; the swept path against every obstacle edge,
+:mod:`crowdplan.sim.obstacles`), with each human assumed to keep its observed
+velocity: against walls over the next step (the robot can stop at the next
+decision), against humans over :data:`HORIZON_STEPS` steps of the action held (a
+human faster than the robot, or crossing its path, cannot be dodged in the step
+after it is one step away). It changes a decision only when the policy's own
+choice would collide under that prediction; it then takes the most probable action
+that would not, over the longest horizon for which one exists. If every action
+would collide even within one step, it keeps clear of the walls, which are
+certain, and takes the largest gap to the humans among the actions that do (the
+largest gap of all if none does). Humans who turn can still collide: it is a
+filter, not a guarantee. The horizon's measurements are in docs/world.md.
 """
 
 from __future__ import annotations
@@ -27,12 +31,17 @@ from crowdplan.policies.base import Observation, Policy, PolicyOutput
 from crowdplan.sim.geometry import min_separation
 from crowdplan.sim.obstacles import segments_of, sweep_distance
 
+HORIZON_STEPS = 4  # 1 s at the paper's 0.25 s step: long enough to step out of a human's path (docs/world.md)
+
 
 class Shielded:
     """Wraps a policy with a discrete action set whose output carries ``action_probs`` and ``action_frame_rad``
     (A2CMP, A2CMP-attention and :class:`~crowdplan.policies.map_aware.MapAware` over them)."""
 
-    def __init__(self, inner: Policy) -> None:
+    def __init__(self, inner: Policy, horizon_steps: int = HORIZON_STEPS) -> None:
+        if horizon_steps < 1:
+            raise CrowdplanError(f"the shield's horizon is at least one step, got {horizon_steps}")
+        self.horizon_steps = int(horizon_steps)
         base = inner
         while not isinstance(base, A2CMPPolicy) and hasattr(base, "inner"):
             base = base.inner
@@ -49,9 +58,9 @@ class Shielded:
             raise AttributeError(item)
         return getattr(self.inner, item)
 
-    def gaps_apart(self, obs: Observation, velocities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The gaps (B, K) to the nearest human and to the nearest obstacle edge of candidate velocities
-        (B, K, 2) over the next step, apart (inf: none)."""
+    def gaps_apart(self, obs: Observation, velocities: np.ndarray, steps: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """The gaps (B, K) to the nearest human over the next ``steps`` steps and to the nearest obstacle
+        edge over the next step of candidate velocities (B, K, 2), apart (inf: none)."""
         robot, dt = obs.robot, obs.time_step_s
         b, k = velocities.shape[:2]
         pos = np.broadcast_to(robot[:, None, T.R_PX : T.R_PY + 1], (b, k, 2))
@@ -67,7 +76,7 @@ class Shielded:
                 humans[:, None, :, T.H_PX : T.H_PY + 1],
                 humans[:, None, :, T.H_VX : T.H_VY + 1],
                 humans[:, None, :, T.H_RADIUS],
-                dt,
+                dt * steps,
             )
             human = np.where(real[:, None, :], sep, np.inf).min(axis=2)
         for i, shapes in enumerate(obs.obstacle_shapes or ()):
@@ -88,8 +97,9 @@ class Shielded:
         probs = out.extras["action_probs"]
         frame = np.asarray(out.extras["action_frame_rad"], dtype=float).reshape(-1)
         chosen = out.action_index
+        h = self.horizon_steps
         # The policy's own choice first: most decisions keep it, and then no other action is scored.
-        human, wall = self.gaps_apart(obs, self._velocities(obs, chosen[:, None], frame))
+        human, wall = self.gaps_apart(obs, self._velocities(obs, chosen[:, None], frame), h)
         unsafe = np.minimum(human, wall)[:, 0] < 0.0
         if not unsafe.any():
             return dataclasses.replace(out, extras={**out.extras, "shielded": unsafe})
@@ -97,15 +107,17 @@ class Shielded:
         sub = obs.select(rows)
         every = np.broadcast_to(np.arange(probs.shape[1]), (len(rows), probs.shape[1]))
         candidates = self._velocities(sub, every, frame[rows])
-        human, wall = self.gaps_apart(sub, candidates)
-        safe = (human >= 0.0) & (wall >= 0.0)
+        best = np.full(len(rows), -1)
+        for steps in range(h, 0, -1):  # the longest horizon over which some action is safe
+            human, wall = self.gaps_apart(sub, candidates, steps)
+            safe = (human >= 0.0) & (wall >= 0.0)
+            pick = safe.any(axis=1) & (best < 0)
+            best = np.where(pick, np.argmax(np.where(safe, probs[rows], -1.0), axis=1), best)
         # Where no action is safe, walls come first (they are certain; a predicted human may turn
         # away): the largest human gap among the actions that clear every wall, else the largest gap.
         clear = wall >= 0.0
         fallback = np.where(clear.any(axis=1, keepdims=True), np.where(clear, human, -np.inf), np.minimum(human, wall))
-        best = np.where(
-            safe.any(axis=1), np.argmax(np.where(safe, probs[rows], -1.0), axis=1), np.argmax(fallback, axis=1)
-        )
+        best = np.where(best >= 0, best, np.argmax(fallback, axis=1))
         index, vel = chosen.copy(), np.array(out.velocities, dtype=float, copy=True)
         index[rows] = best
         vel[rows] = candidates[np.arange(len(rows)), best]

@@ -26,6 +26,9 @@ from crowdplan.sim.geometry import preferred_velocity
 from crowdplan.sim.orca import crowd_simulator
 from crowdplan.sim.routes import clear_path, keep_out_of_walls
 from crowdplan.sim.state import CrowdState, EpisodeSpec
+from crowdplan.types import ABSENT_RADIUS
+
+APPEAR_CLEARANCE_M = 1.0  # a replayed pedestrian does not come into view closer than this to the robot's surface
 
 ORCA, SOCIAL_FORCE, CONSTANT_VELOCITY, STANDING, REPLAY = (
     HUMAN_MODELS.index(m) for m in ("orca", "social_force", "constant_velocity", "standing", "replay")
@@ -42,6 +45,11 @@ class _Slot:
         self.next = np.zeros(n, dtype=int)  # index of the waypoint each human heads for
         self.tracks = list(spec.human_tracks) or [np.zeros((0, 2))] * n
         self.segments = segments
+        self.radius = np.array(spec.human_radius_m, dtype=float)
+        # A replayed scene's tracks have a row per step, NaN while the pedestrian is absent (None: always present).
+        gaps = [t for t in self.tracks if len(t) and np.isnan(t[:, 0]).any()]
+        self.present = np.stack([np.isfinite(t[:, 0]) for t in self.tracks]) if gaps else None
+        self.shown = np.zeros(n, dtype=bool)  # a replayed scene's pedestrians in the world now
         self.sim: pyrvo.RVOSimulator | None = None
 
 
@@ -140,8 +148,38 @@ class MixedHumans:
         for i in np.flatnonzero(model == REPLAY).tolist():
             track = data.tracks[i]
             if k + 1 < len(track):
-                out[i] = (track[k + 1] - track[k]) / dt
+                v = (track[k + 1] - track[k]) / dt
+                if (
+                    v[0] == v[0]
+                ):  # not NaN: present now and next step (an absent pedestrian waits where it comes or went)
+                    out[i] = v
         return out
+
+    def apply_presence(self, state: CrowdState, slots, steps: np.ndarray) -> None:
+        """Who of a replayed scene is in the world at each slot's step: the others get :data:`ABSENT_RADIUS`.
+
+        A pedestrian is there while its track has a row, except that one who would
+        come into view within :data:`APPEAR_CLEARANCE_M` of the robot's surface waits,
+        out of the world, until it is farther (the recording's tracker found it late;
+        the robot could not have avoided it). While it waits its position follows its
+        track, so it comes in where the recording has it.
+        """
+        for b in slots:
+            data = self._slots[b]
+            if data is None or data.present is None:
+                continue
+            k = min(int(steps[b]), data.present.shape[1] - 1)
+            tracked = data.present[:, k]
+            waiting = np.flatnonzero(tracked & ~data.shown)
+            if len(waiting):
+                at = np.stack([data.tracks[i][k] for i in waiting.tolist()])
+                gap = np.hypot(*(at - state.robot_pos[b]).T) - state.robot_radius[b] - data.radius[waiting]
+                clear = gap >= APPEAR_CLEARANCE_M
+                data.shown[waiting[clear]] = True
+                state.human_pos[b, waiting[~clear]] = at[~clear]
+                state.human_vel[b, waiting[~clear]] = 0.0
+            data.shown &= tracked
+            state.human_radius[b] = np.where(data.shown, data.radius, ABSENT_RADIUS)
 
     def velocities(self, state: CrowdState, active: np.ndarray, all_active: bool | None = None) -> np.ndarray:
         out = state.human_vel.copy()

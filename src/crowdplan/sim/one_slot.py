@@ -92,7 +92,7 @@ def step_one_slot(world: CrowdWorld, vx: float, vy: float) -> SlotEvents:
             t = 0.0 if t < 0.0 else (dt if t > dt else t)  # clip to [0, dt]
         nx, ny = qx + wx * t, qy + wy * t
         gap = math.sqrt(nx * nx + ny * ny) - robot_radius - radius
-        if gap < dmin:
+        if gap < dmin and radius >= 0.0:  # a negative radius: absent from a replayed scene
             dmin = gap
         new_pos += (px + hvx * dt, py + hvy * dt)
         new_vel += (hvx, hvy)
@@ -109,6 +109,8 @@ def step_one_slot(world: CrowdWorld, vx: float, vy: float) -> SlotEvents:
     steps = int(world.steps[0]) + 1
     world.steps = np.array([steps])
     s.time_s = np.array([steps * dt])
+    if world._scene is not None:
+        world._scene.apply_presence(s, [0], world.steps)
 
     dx, dy = rx - gx, ry - gy
     collision = dmin < 0.0

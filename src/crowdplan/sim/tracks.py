@@ -60,7 +60,7 @@ def read_tracks(path: str | Path) -> dict[int, np.ndarray]:
 def load_tracks(path: str | Path, frame_s: float, time_step_s: float) -> list[np.ndarray]:
     """Each pedestrian's positions ``(T, 2)`` every ``time_step_s`` from its first frame, in id order."""
     tracks = read_tracks(path)
-    period = min(float(np.diff(a[:, 0]).min()) for a in tracks.values())
+    period = _period(tracks)
     out = []
     for ident in sorted(tracks):
         a = tracks[ident]
@@ -68,3 +68,30 @@ def load_tracks(path: str | Path, frame_s: float, time_step_s: float) -> list[np
         times = np.arange(0.0, t[-1] + 1e-9, time_step_s)
         out.append(np.stack([np.interp(times, t, a[:, 1]), np.interp(times, t, a[:, 2])], axis=1))
     return out
+
+
+def load_scene(path: str | Path, frame_s: float, time_step_s: float) -> list[tuple[int, np.ndarray]]:
+    """The recording on one clock: per pedestrian (id order), its first step and positions ``(T, 2)``.
+
+    Step ``k`` is time ``k * time_step_s`` after the recording's first frame, so
+    pedestrians keep their places in time relative to each other; each is sampled
+    at the steps within its first and last frame (linear interpolation).
+    """
+    tracks = read_tracks(path)
+    period = _period(tracks)
+    first = min(float(a[0, 0]) for a in tracks.values())
+    out = []
+    for ident in sorted(tracks):
+        a = tracks[ident]
+        t = (a[:, 0] - first) / period * frame_s
+        k0, k1 = int(np.ceil(t[0] / time_step_s - 1e-9)), int(np.floor(t[-1] / time_step_s + 1e-9))
+        if k1 < k0:
+            continue  # seen for less than one time step
+        times = np.arange(k0, k1 + 1) * time_step_s
+        out.append((k0, np.stack([np.interp(times, t, a[:, 1]), np.interp(times, t, a[:, 2])], axis=1)))
+    return out
+
+
+def _period(tracks: dict[int, np.ndarray]) -> float:
+    """One frame period in frame numbers: the smallest gap between a pedestrian's consecutive frames."""
+    return min(float(np.diff(a[:, 0]).min()) for a in tracks.values())

@@ -67,6 +67,9 @@ class CrowdWorld:
         self.steps = np.zeros(batch_size, dtype=np.int64)
         self._max_steps = sim_cfg.max_steps
         self._turn_limit = sim_cfg.turn_limit  # None: holonomic
+        # A replayed scene: pedestrians come and leave, an absent one has radius ABSENT_RADIUS and meets no one.
+        scene = world_cfg is not None and world_cfg.tracks_mode == "scene"
+        self._scene = self._humans if scene and isinstance(self._humans, MixedHumans) else None
 
     def reset(self, slot: int, spec: EpisodeSpec) -> None:
         """Start a new episode in one slot."""
@@ -81,6 +84,8 @@ class CrowdWorld:
             raise ValueError("this episode has obstacles or human models; build the world with its world_cfg")
         else:
             self._humans.reset(slot, self.state)
+        if self._scene is not None:
+            self._scene.apply_presence(self.state, [slot], self.steps)
 
     def _obstacle_gaps(self, old_pos: np.ndarray, active: np.ndarray) -> np.ndarray:
         """Per slot, the robot's smallest surface gap (B,) to an obstacle edge over the step (inf: none)."""
@@ -155,6 +160,8 @@ class CrowdWorld:
 
         if self.n_humans:
             gaps = min_separation(s.robot_pos, robot_vel, s.robot_radius, s.human_pos, human_vel, s.human_radius, dt)
+            if self._scene is not None:
+                gaps = np.where(s.human_radius >= 0, gaps, np.inf)
             dmin = gaps.min(axis=1)
         else:
             dmin = np.full(self.batch_size, np.inf)
@@ -177,6 +184,8 @@ class CrowdWorld:
             self.steps = self.steps + active
         s.human_vel = human_vel
         s.time_s = self.steps * dt
+        if self._scene is not None:
+            self._scene.apply_presence(s, np.flatnonzero(active).tolist(), self.steps)
 
         to_goal = s.robot_pos - s.robot_goal
         to_goal = _sqrt(_add_reduce(to_goal * to_goal, axis=1))

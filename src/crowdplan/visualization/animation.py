@@ -32,6 +32,7 @@ from crowdplan.visualization.common import (
     figure_rgb,
     human_color,
     new_figure,
+    shown,
     style_world_axes,
     world_bounds,
 )
@@ -96,6 +97,7 @@ class EpisodeFrames:
     ) -> None:
         from matplotlib.collections import EllipseCollection
 
+        record = shown(record)
         self.rec, self.overlay, self.actions = record, overlay, actions
         self.trail_steps, self.arrow_s = trail_steps, arrow_s
         n = record.humans.shape[1]

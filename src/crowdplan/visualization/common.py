@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import io
 from collections.abc import Sequence
 from pathlib import Path
@@ -100,14 +101,33 @@ def figure_rgb(fig) -> np.ndarray:
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
+def shown(record: EpisodeRecord) -> EpisodeRecord:
+    """The record as drawn: a pedestrian absent from a replayed scene (radius < 0) has no position then.
+
+    Its rows become NaN, which matplotlib leaves out, with radius 0; a slot never
+    filled has no goal either. The record itself is left as it is.
+    """
+    absent = np.asarray(record.humans[..., H_RADIUS] < 0)
+    if not absent.any():
+        return record
+    humans = record.humans.copy()
+    humans[absent] = np.nan
+    humans[..., H_RADIUS] = np.where(absent, 0.0, record.humans[..., H_RADIUS])
+    never = np.asarray(absent.all(axis=0))  # slots no pedestrian of the window fills
+    goals = np.where(never[:, None], np.nan, record.human_goals)
+    return dataclasses.replace(record, humans=humans, human_goals=goals)
+
+
 def world_bounds(records: Sequence[EpisodeRecord], margin_m: float = 0.6) -> tuple[float, float, float, float]:
     """A square (xmin, xmax, ymin, ymax) holding every agent, start and goal of the episodes."""
     pts = []
+    records = [shown(r) for r in records]
     for r in records:
         pts += [r.robot[:, [R_PX, R_PY]], r.robot[:1, [R_GX, R_GY]], r.human_goals.reshape(-1, 2)]
         pts.append(r.humans[..., [H_PX, H_PY]].reshape(-1, 2))
         pts.append(r.obstacle_segments.reshape(-1, 2))
     xy = np.concatenate(pts)
+    xy = xy[np.isfinite(xy).all(axis=1)]
     rad = max(max(float(r.robot[0, R_RADIUS]), float(r.humans[..., H_RADIUS].max(initial=0))) for r in records)
     lo, hi = xy.min(axis=0) - rad - margin_m, xy.max(axis=0) + rad + margin_m
     centre, half = (lo + hi) / 2, float((hi - lo).max()) / 2
@@ -166,6 +186,7 @@ def collision_point(record: EpisodeRecord) -> np.ndarray | None:
     robot = record.robot[-1, [R_PX, R_PY]]
     humans = record.humans[-1]
     gaps = np.linalg.norm(humans[:, [H_PX, H_PY]] - robot, axis=1) - humans[:, H_RADIUS] - record.robot[-1, R_RADIUS]
+    gaps = np.where(np.isfinite(gaps) & (humans[:, H_RADIUS] >= 0), gaps, np.inf)  # only pedestrians present
     j = int(np.argmin(gaps))
     rr, rh = float(record.robot[-1, R_RADIUS]), float(humans[j, H_RADIUS])
     return robot + (humans[j, [H_PX, H_PY]] - robot) * rr / (rr + rh)

@@ -22,6 +22,7 @@ from crowdplan.visualization.common import (
     human_color,
     new_figure,
     save_figure,
+    shown,
     style_world_axes,
 )
 
@@ -45,10 +46,12 @@ def draw_scenario(
     """
     from matplotlib.patches import Circle, FancyArrowPatch, Rectangle
 
+    record = shown(record)
     robot = record.robot[0]
     humans = record.humans[0]
     start, goal = robot[[R_PX, R_PY]], robot[[R_GX, R_GY]]
     pts = np.concatenate([[start, goal], humans[:, [H_PX, H_PY]], record.human_goals.reshape(-1, 2)])
+    pts = pts[np.isfinite(pts).all(axis=1)]  # a replayed scene's absent pedestrians have no position
     if scenario == "square_crossing":
         width = size_m or 2 * float(np.abs(pts).max())
         ax.add_patch(Rectangle((-width / 2, -width / 2), width, width, fill=False, linestyle="--", color="gray"))
@@ -80,6 +83,8 @@ def draw_scenario(
     agent(start, goal, float(robot[R_RADIUS]), ROBOT_COLOR, ROBOT_EDGE, "R")
     draw_goal(ax, goal, 13, label="robot goal")
     for i in range(humans.shape[0]):
+        if not np.isfinite(humans[i, [H_PX, H_PY]]).all():
+            continue  # not yet in the scene
         c = human_color(i)
         agent(humans[i, [H_PX, H_PY]], record.human_goals[i], float(humans[i, H_RADIUS]), c, c, f"{i + 1}")
         ax.plot(*record.human_goals[i], marker="+", markersize=8, color=c, zorder=4)

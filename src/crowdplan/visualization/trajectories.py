@@ -26,6 +26,7 @@ from crowdplan.visualization.common import (
     human_color,
     new_figure,
     save_figure,
+    shown,
     style_world_axes,
     world_bounds,
 )
@@ -86,6 +87,7 @@ def draw_trajectories(
         bounds: axes limits (xmin, xmax, ymin, ymax); fitted to the episode by default.
         title: panel title; :func:`~crowdplan.visualization.common.describe` of the record by default.
     """
+    record = shown(record)
     steps = record.robot.shape[0]
     alphas = np.linspace(0.12, 0.85, steps) if fade else np.full(steps, 0.45)
     times = np.arange(steps) * record.time_step_s
