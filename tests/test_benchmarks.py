@@ -219,3 +219,27 @@ def test_eth_ucy_replay_replays_a_scene_as_it_happened(tmp_path, capsys, monkeyp
     out = capsys.readouterr().out
     assert out.startswith("Each recording as it happened, at most 80 pedestrians a window, 2 test cases per file")
     assert [line.split(" | ")[0] for line in out.splitlines() if line.startswith("| ")] == ["| policy", "| straight"]
+
+
+SHIELD = BENCH.parent / "shield_horizon.py"
+
+
+def test_shield_horizon_prints_a_row_per_horizon(capsys, monkeypatch):
+    argv = [str(SHIELD), "--horizons", "1,4", "--suite-cases", "1", "--crowd-cases", "1"]
+    monkeypatch.setattr(sys, "argv", argv)
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(SHIELD), run_name="__main__")
+    assert done.value.code == 0
+    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    assert rows[0][:3] == ["| horizon (steps)", "suite mean", "crowds mean"] and [r[0] for r in rows[1:]] == [
+        "| 1",
+        "| 4",
+    ]
+    assert all(0.0 <= float(v) <= 1.0 for r in rows[1:] for v in r[1:3])
+
+
+def test_shield_horizon_refuses_a_horizon_of_no_steps(capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", [str(SHIELD), "--horizons", "0,2"])
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(SHIELD), run_name="__main__")
+    assert done.value.code == 2 and "expected positive whole numbers of steps" in capsys.readouterr().err

@@ -149,3 +149,25 @@ def test_more_pedestrians_than_slots_keeps_those_nearest_the_robot_s_path(tmp_pa
     world = WorldConfig(human_models=("replay",), model_shares=(1.0,), tracks_mode="scene", tracks_file=str(path))
     spec = sample_episode(case_rng("test", 0), SimConfig(n_humans=2), "test", world)
     assert sorted(float(p[0]) for p in spec.human_pos) == [1.0, 2.0]
+
+
+def test_the_gymnasium_env_steps_a_scene_within_its_observation_space():
+    import gymnasium as gym
+
+    import crowdplan.envs  # noqa: F401  (registers the ids)
+
+    scene = ["sim.n_humans=20", 'world.human_models=["replay"]', "world.model_shares=[1]", 'world.tracks_mode="scene"']
+    env = gym.make("crowdplan/CircleCrossing-v0", overrides=scene, observation="structured").unwrapped
+    obs, _ = env.reset(seed=0)
+    masks = [obs["mask"]]
+    for _ in range(20):
+        obs, _, done, truncated, _ = env.step(env.action_space.sample())
+        assert env.observation_space.contains(obs)
+        masks.append(obs["mask"])
+        if done or truncated:
+            break
+    absent = np.stack(masks) == 0
+    assert absent.any() and not absent.all()  # the shipped example's 12 walkers fill some of the 20 slots
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(env, skip_render_check=True)

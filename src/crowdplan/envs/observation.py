@@ -3,8 +3,9 @@
 ``"flat"`` is the paper's joint state (§II): the robot's full state followed by
 every human's observable state, 9 + 5 N floats, in the world frame. ``"structured"``
 keeps the parts apart for policies that treat humans as a set (attention,
-pooling); its mask marks the rows that are real humans, which is every row while
-the crowd size is fixed, so a padded batch can share the same layout.
+pooling); its mask marks the rows that are real humans: every row, except in a
+replayed scene (``world.tracks_mode = "scene"``), where a pedestrian not in the scene
+is a row of radius −1 (:data:`crowdplan.types.ABSENT_RADIUS`) and mask 0.
 
 In a scene with static obstacles (``[world]``, issue 17) the structured
 observation also holds ``"obstacles"``: the robot's ``world.observed_obstacles``
@@ -72,7 +73,7 @@ def _bounds(cfg: SimConfig, world: WorldConfig | None = None) -> tuple[np.ndarra
     h_high[[T.H_VX, T.H_VY]] = speed
     h_high[T.H_RADIUS] = radius
     h_low = -h_high
-    h_low[T.H_RADIUS] = 0.0
+    h_low[T.H_RADIUS] = T.ABSENT_RADIUS if world is not None and world.tracks_mode == "scene" else 0.0
     return r_low, r_high, h_low, h_high
 
 
@@ -196,7 +197,7 @@ def encode_one(state: CrowdState, kind: str, n_obstacles: int = 0) -> np.ndarray
     if kind == FLAT:
         return np.concatenate((*robot, humans.ravel()), dtype=f32, casting="same_kind")
     out = {"robot": np.concatenate(robot, dtype=f32, casting="same_kind"), "humans": humans}
-    out["mask"] = np.ones(humans.shape[0], dtype=f32)
+    out["mask"] = (humans[:, T.H_RADIUS] >= 0).astype(f32)  # 0: absent from a replayed scene
     if n_obstacles:
         rows, mask = state.obstacle_entities(n_obstacles)
         out["obstacles"], out["obstacle_mask"] = rows[0].astype(f32), mask[0].astype(f32)
@@ -214,7 +215,7 @@ def encode_arrays(robot: np.ndarray, humans: np.ndarray, kind: str) -> np.ndarra
         return np.concatenate([robot, humans.reshape(humans.shape[0], -1)], axis=1)
     if kind == ROBOT_CENTRIC:
         return _centric(robot, humans)
-    return {"robot": robot, "humans": humans, "mask": np.ones(humans.shape[:2], dtype=np.float32)}
+    return {"robot": robot, "humans": humans, "mask": (humans[..., T.H_RADIUS] >= 0).astype(np.float32)}
 
 
 def select(obs: np.ndarray | dict[str, np.ndarray], row: int) -> np.ndarray | dict[str, np.ndarray]:

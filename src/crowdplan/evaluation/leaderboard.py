@@ -29,7 +29,7 @@ wall, pillar or table. DVL, SARL, A2CMP and A2CMP-attention are the shipped weig
 paper's open world of 5 ORCA humans, and drive as if there were no walls. `a2cmp_robust` is
 A2CMP-attention fine-tuned across the suite's worlds on training cases
 ([world.md](world.md#learned-policies-among-obstacles)), and `a2cmp_robust_shield` the same models
-behind the one-step safety shield (`--shield`, [world.md](world.md#the-safety-shield)); results
+behind the safety shield (`--shield`, [world.md](world.md#the-safety-shield)); results
 labelled `<policy>-s<k>` are training seeds of one recipe, shown as one row, mean ± sample standard
 deviation over the seeds.
 *Run time* is one run on the shared 2-core machine (the sum over seeds for a seeds row).\

@@ -86,7 +86,7 @@ def _parsed_scene(path: str, stamp: int, frame_s: float, dt: float, centre: bool
     return tuple(scene)
 
 
-PARKED = np.array([0.0, 1000.0])  # where a slot no pedestrian of the window fills waits, absent, far from the scene
+PARKED = np.array([0.0, 60.0])  # where a slot no pedestrian of the window fills waits, absent, far from the scene
 
 
 def scene_window(rng, sim: SimConfig, world: WorldConfig, robot_pos, robot_goal, radius):
