@@ -227,34 +227,9 @@ def sample_world_episode(rng: np.random.Generator, sim: SimConfig, world: WorldC
     replay = np.flatnonzero(model == _REPLAY)
     if world.tracks_mode == "scene":  # validated: every human replays
         starts, goals, tracks = scene_window(rng, sim, world, robot_pos, robot_goal, radius)
-        return EpisodeSpec(
-            robot_pos=robot_pos,
-            robot_goal=robot_goal,
-            robot_radius_m=sim.robot_radius_m,
-            robot_v_pref=sim.robot_v_pref,
-            robot_theta=float(np.arctan2(*(robot_goal - robot_pos)[::-1])),
-            human_pos=starts,
-            human_goal=goals,
-            human_radius_m=radius,
-            human_v_pref=v_pref,
-            obstacles=tuple(obstacles),
-            human_model=model,
-            human_waypoints=tuple(g[None].copy() for g in goals),
-            human_tracks=tuple(tracks),
-            human_group=np.arange(n),
-        )
-    pool = _tracks(world.tracks_file, world.tracks_frame_s, sim.time_step_s, world.tracks_centre) if len(replay) else ()
-    for _ in range(SCENE_TRIES):
-        starts, goals, routes, tracks = _place(
-            rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, group, pool
-        )
-        standing = [
-            box(starts[i][0], starts[i][1], 2 * radius[i], 2 * radius[i]) for i in np.flatnonzero(model == _STANDING)
-        ]
-        if not standing or _robot_passes(obstacles, standing, sim.robot_radius_m, robot_pos, robot_goal):
-            break
+        routes = [g[None].copy() for g in goals]
     else:
-        raise ScenarioError("standing humans block the robot's way in every draw; use fewer standing humans")
+        starts, goals, routes, tracks = _placed(rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, group)
     return EpisodeSpec(
         robot_pos=robot_pos,
         robot_goal=robot_goal,
@@ -271,6 +246,22 @@ def sample_world_episode(rng: np.random.Generator, sim: SimConfig, world: WorldC
         human_tracks=tuple(tracks) if len(replay) else (),
         human_group=group,
     )
+
+
+def _placed(rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, group):
+    """:func:`_place`, drawn again while standing humans block the robot's way."""
+    replay = np.flatnonzero(model == _REPLAY)
+    pool = _tracks(world.tracks_file, world.tracks_frame_s, sim.time_step_s, world.tracks_centre) if len(replay) else ()
+    for _ in range(SCENE_TRIES):
+        starts, goals, routes, tracks = _place(
+            rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, group, pool
+        )
+        standing = [
+            box(starts[i][0], starts[i][1], 2 * radius[i], 2 * radius[i]) for i in np.flatnonzero(model == _STANDING)
+        ]
+        if not standing or _robot_passes(obstacles, standing, sim.robot_radius_m, robot_pos, robot_goal):
+            return starts, goals, routes, tracks
+    raise ScenarioError("standing humans block the robot's way in every draw; use fewer standing humans")
 
 
 def _groups(model: np.ndarray, size: int) -> np.ndarray:
