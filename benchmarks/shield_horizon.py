@@ -22,7 +22,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse  # noqa: E402
 import sys  # noqa: E402
 
-from crowdplan.config import apply_overrides, config_from_dict, config_to_dict, load_config  # noqa: E402
+from crowdplan.config import load_config  # noqa: E402
 from crowdplan.errors import CrowdplanError  # noqa: E402
 from crowdplan.evaluation.benchmark import CELLS, cell_config  # noqa: E402
 from crowdplan.evaluation.runner import evaluate  # noqa: E402
@@ -59,10 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--crowd-cases", type=int, default=100, help="validation cases per crowd (default 100)")
     args = ap.parse_args(argv)
     base = load_config(None, [])
-    crowds = {}
-    for name, over in CROWDS.items():
-        data = config_to_dict(base)
-        crowds[name] = config_from_dict(apply_overrides(data, (*over, "world.human_radius_range=[0.3,0.5]")))
+    crowds = {name: load_config(None, [*over, "world.human_radius_range=[0.3,0.5]"]) for name, over in CROWDS.items()}
     print("| horizon (steps) | suite mean | crowds mean | " + " | ".join(CROWDS) + " |")
     print("|---" * (3 + len(CROWDS)) + "|")
     try:

@@ -6,7 +6,7 @@ import pytest
 from crowdplan.config import OrcaConfig, SimConfig, WorldConfig
 from crowdplan.config.world import HUMAN_MODELS
 from crowdplan.scenarios import case_rng, sample_episode
-from crowdplan.scenarios.crowd import PARKED
+from crowdplan.scenarios.recording import PARKED
 from crowdplan.sim import CrowdWorld, EpisodeSpec
 from crowdplan.sim.crowd import APPEAR_CLEARANCE_M
 from crowdplan.sim.tracks import load_scene

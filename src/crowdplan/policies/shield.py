@@ -113,6 +113,8 @@ class Shielded:
             safe = (human >= 0.0) & (wall >= 0.0)
             pick = safe.any(axis=1) & (best < 0)
             best = np.where(pick, np.argmax(np.where(safe, probs[rows], -1.0), axis=1), best)
+            if (best >= 0).all():
+                break  # every row has its action: no fallback needs the shorter horizons
         # Where no action is safe, walls come first (they are certain; a predicted human may turn
         # away): the largest human gap among the actions that clear every wall, else the largest gap.
         clear = wall >= 0.0

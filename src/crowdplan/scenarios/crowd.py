@@ -1,5 +1,7 @@
 """Episodes of the ``[world]`` section: obstacle scenes and mixed crowds, validated as they are drawn.
 
+Replayed recordings are read in :mod:`crowdplan.scenarios.recording`.
+
 Validity, checked for every episode: nobody starts (or has a goal) within its
 radius plus 0.1 m of an obstacle, no two starts or goals overlap (the paper's
 rule), every goal-seeking human has a route to its goal, and the robot has a
@@ -10,22 +12,17 @@ robot, more humans than fit) is a one-line :class:`ScenarioError`.
 
 from __future__ import annotations
 
-from functools import lru_cache
-from importlib import resources
-from pathlib import Path
-
 import numpy as np
 
 from crowdplan.config import SimConfig, WorldConfig
 from crowdplan.config.world import HUMAN_MODELS
 from crowdplan.scenarios.base import ScenarioError, robot_start
+from crowdplan.scenarios.recording import recording, scene_window
 from crowdplan.scenarios.scenes import draw_standing, draw_start_goal, fixed_obstacles, random_boxes
 from crowdplan.sim.obstacles import box, clearance, is_clear, segments_of
 from crowdplan.sim.routes import RouteGraph, clear_path
 from crowdplan.sim.state import EpisodeSpec
-from crowdplan.sim.tracks import load_scene, load_tracks
 
-EXAMPLE_TRACKS = "eth_ucy_example.txt"
 WALL_GAP_M = 0.1  # starts and goals keep this much beyond their radius from every obstacle
 SCENE_TRIES = 50
 PLACE_TRIES = 500
@@ -41,105 +38,6 @@ def model_of_each(world: WorldConfig, sim: SimConfig, n: int) -> np.ndarray:
     for k in np.argsort(-(exact - counts), kind="stable")[: n - counts.sum()]:
         counts[k] += 1
     return np.repeat([HUMAN_MODELS.index(m) for m in world.human_models], counts)
-
-
-def _tracks(path: str, frame_s: float, dt: float, centre: bool) -> tuple[np.ndarray, ...]:
-    if not path:
-        with resources.as_file(resources.files("crowdplan") / "data" / EXAMPLE_TRACKS) as p:
-            return _parsed(str(p), p.stat().st_mtime_ns, frame_s, dt, centre)
-    stamp = Path(path).stat().st_mtime_ns if Path(path).is_file() else -1  # a missing file: read_tracks says so
-    return _parsed(path, stamp, frame_s, dt, centre)
-
-
-@lru_cache(maxsize=8)
-def _parsed(path: str, stamp: int, frame_s: float, dt: float, centre: bool) -> tuple[np.ndarray, ...]:
-    """A tracks file read once per process (a recording of thousands of rows takes tens of ms to parse);
-    ``stamp`` (its modification time) makes an edited file be read again. The arrays are read-only."""
-    tracks = load_tracks(path, frame_s, dt)
-    if centre:
-        every = np.concatenate(tracks)
-        middle = (every.min(axis=0) + every.max(axis=0)) / 2
-        tracks = [t - middle for t in tracks]
-    for t in tracks:
-        t.setflags(write=False)
-    return tuple(tracks)
-
-
-def _scene(path: str, frame_s: float, dt: float, centre: bool) -> tuple[tuple[int, np.ndarray], ...]:
-    if not path:
-        with resources.as_file(resources.files("crowdplan") / "data" / EXAMPLE_TRACKS) as p:
-            return _parsed_scene(str(p), p.stat().st_mtime_ns, frame_s, dt, centre)
-    stamp = Path(path).stat().st_mtime_ns if Path(path).is_file() else -1
-    return _parsed_scene(path, stamp, frame_s, dt, centre)
-
-
-@lru_cache(maxsize=8)
-def _parsed_scene(path: str, stamp: int, frame_s: float, dt: float, centre: bool) -> tuple[tuple[int, np.ndarray], ...]:
-    """:func:`_parsed` for ``world.tracks_mode = "scene"``: each pedestrian's first step and positions."""
-    scene = load_scene(path, frame_s, dt)
-    if centre:
-        every = np.concatenate([t for _, t in scene])
-        middle = (every.min(axis=0) + every.max(axis=0)) / 2
-        scene = [(k, t - middle) for k, t in scene]
-    for _, t in scene:
-        t.setflags(write=False)
-    return tuple(scene)
-
-
-PARKED = np.array([0.0, 60.0])  # where a slot no pedestrian of the window fills waits, absent, far from the scene
-
-
-def scene_window(rng, sim: SimConfig, world: WorldConfig, robot_pos, robot_goal, radius):
-    """Tracks of one window of a recording, as it happened (``world.tracks_mode = "scene"``).
-
-    The window starts at a random step at which someone is in the recording and
-    lasts the episode's time limit. Its pedestrians fill the ``sim.n_humans``
-    slots; if there are more, those passing nearest the robot's straight path are
-    kept. Each slot's track has a row per step, NaN while its pedestrian is
-    absent; slots left over are absent throughout. A window in which someone
-    stands within reach of the robot's start is drawn again.
-    """
-    scene = _scene(world.tracks_file, world.tracks_frame_s, sim.time_step_s, world.tracks_centre)
-    first = np.array([k for k, _ in scene])
-    last = first + np.array([len(t) for _, t in scene]) - 1
-    count = np.zeros(int(last.max()) + 2, dtype=int)
-    np.add.at(count, first, 1)
-    np.add.at(count, last + 1, -1)
-    occupied = np.flatnonzero(np.cumsum(count)[:-1] > 0)
-    rows, n = sim.max_steps + 1, sim.n_humans
-    for _ in range(SCENE_TRIES):
-        g = int(occupied[rng.integers(len(occupied))])
-        inside = np.flatnonzero((first <= g + rows - 1) & (last >= g))
-        tracks = []
-        for j in inside.tolist():
-            k0, t = scene[j]
-            out = np.full((rows, 2), np.nan)
-            lo, hi = max(g, k0), min(g + rows - 1, k0 + len(t) - 1)
-            out[lo - g : hi - g + 1] = t[lo - k0 : hi - k0 + 1]
-            tracks.append(out)
-        if len(tracks) > n:
-            near = [float(_path_distance(t[np.isfinite(t[:, 0])], robot_pos, robot_goal).min()) for t in tracks]
-            tracks = [tracks[j] for j in sorted(np.argsort(near, kind="stable")[:n].tolist())]
-        here = [i for i, t in enumerate(tracks) if np.isfinite(t[0, 0])]
-        gap = np.array([np.linalg.norm(tracks[i][0] - robot_pos) for i in here])
-        if not len(here) or np.all(gap >= sim.robot_radius_m + radius[here] + sim.discomfort_dist_m):
-            break
-    else:
-        raise ScenarioError(
-            "in every window drawn someone stands on the robot's start; move the crossing (sim.circle_radius_m) "
-            "or centre the recording (world.tracks_centre)"
-        )
-    tracks += [np.full((rows, 2), np.nan)] * (n - len(tracks))
-    starts = np.stack([t[np.isfinite(t[:, 0])][0] if np.isfinite(t[:, 0]).any() else PARKED for t in tracks])
-    goals = np.stack([t[np.isfinite(t[:, 0])][-1] if np.isfinite(t[:, 0]).any() else PARKED for t in tracks])
-    return starts.reshape(n, 2), goals.reshape(n, 2), tracks
-
-
-def _path_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distances of points (M, 2) to the segment a-b."""
-    ab = b - a
-    t = np.clip(((points - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
-    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
 
 
 _GRAPHS: dict[tuple[bytes, float], RouteGraph] = {}
@@ -251,7 +149,11 @@ def sample_world_episode(rng: np.random.Generator, sim: SimConfig, world: WorldC
 def _placed(rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, group):
     """:func:`_place`, drawn again while standing humans block the robot's way."""
     replay = np.flatnonzero(model == _REPLAY)
-    pool = _tracks(world.tracks_file, world.tracks_frame_s, sim.time_step_s, world.tracks_centre) if len(replay) else ()
+    pool = ()
+    if len(replay):
+        pool = tuple(
+            t for _, t in recording(world.tracks_file, world.tracks_frame_s, sim.time_step_s, world.tracks_centre)
+        )
     for _ in range(SCENE_TRIES):
         starts, goals, routes, tracks = _place(
             rng, sim, world, obstacles, robot_pos, robot_goal, radius, model, group, pool

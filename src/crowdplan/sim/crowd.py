@@ -16,6 +16,8 @@ set every step, no neighbours), like the robot in
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pyrvo
 
@@ -47,8 +49,8 @@ class _Slot:
         self.segments = segments
         self.radius = np.array(spec.human_radius_m, dtype=float)
         # A replayed scene's tracks have a row per step, NaN while the pedestrian is absent (None: always present).
-        gaps = [t for t in self.tracks if len(t) and np.isnan(t[:, 0]).any()]
-        self.present = np.stack([np.isfinite(t[:, 0]) for t in self.tracks]) if gaps else None
+        scene = any(len(t) and np.isnan(t[:, 0]).any() for t in self.tracks)
+        self.present = np.stack([np.isfinite(t[:, 0]) for t in self.tracks]) if scene else None
         self.shown = np.zeros(n, dtype=bool)  # a replayed scene's pedestrians in the world now
         self.sim: pyrvo.RVOSimulator | None = None
 
@@ -149,9 +151,7 @@ class MixedHumans:
             track = data.tracks[i]
             if k + 1 < len(track):
                 v = (track[k + 1] - track[k]) / dt
-                if (
-                    v[0] == v[0]
-                ):  # not NaN: present now and next step (an absent pedestrian waits where it comes or went)
+                if not math.isnan(v[0]):  # NaN: absent now or next step, so it waits where it comes or went
                     out[i] = v
         return out
 
