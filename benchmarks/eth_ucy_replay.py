@@ -12,7 +12,7 @@ it). Each file is one column of the table: the robot crosses the circle as in th
 while ``--humans`` walkers of the file replay their tracks (``world.human_models = ["replay"]``),
 each from a random frame on, with ``world.tracks_centre = true`` so that the recording's area is
 centred on the crossing. Replayed walkers ignore the robot. A policy named ``P+shield`` runs behind
-the one-step safety shield. Prints one Markdown row per policy: success (collision, timeout).
+the safety shield. Prints one Markdown row per policy: success (collision, timeout).
 
 With ``--scene`` each episode replays a window of the recording as it happened
 (``world.tracks_mode = "scene"``): from a random frame with someone in view, every pedestrian at

@@ -2,6 +2,7 @@
 
 import hashlib
 import json
+import re
 import runpy
 import sys
 from pathlib import Path
@@ -243,3 +244,22 @@ def test_shield_horizon_refuses_a_horizon_of_no_steps(capsys, monkeypatch):
     with pytest.raises(SystemExit) as done:
         runpy.run_path(str(SHIELD), run_name="__main__")
     assert done.value.code == 2 and "expected positive whole numbers of steps" in capsys.readouterr().err
+
+
+JAMS = BENCH.parent / "doorway_jams.py"
+
+
+def test_doorway_jams_prints_a_row_per_robot_and_refuses_an_unknown_cell(capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", [str(JAMS), "--episodes", "2"])
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(JAMS), run_name="__main__")
+    assert done.value.code == 0
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    assert rows[0].startswith("| robot in corridor-sf-5 |") and len(rows) == 1 + 3
+    for line in rows[1:]:  # jammed out of at most the 2 episodes, of which only long ones count
+        jams, long = re.search(r"\| (\d+) of (\d+) \|$", line).groups()
+        assert 0 <= int(jams) <= int(long) <= 2
+    monkeypatch.setattr(sys, "argv", [str(JAMS), "--cell", "doorway"])
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(JAMS), run_name="__main__")
+    assert done.value.code == 2 and "doorway_jams: " in capsys.readouterr().err

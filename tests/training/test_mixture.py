@@ -98,6 +98,8 @@ def test_a_suite_mixture_run_draws_each_episode_in_a_cell_and_validates_in_every
     assert [r["cell"] for r in rows] == [trainer.mixture.names[trainer.mixture.pick(i)] for i in range(3)]
     val = json.loads((tmp_path / "mix" / "validation.jsonl").read_text().splitlines()[0])
     assert 0.0 <= val["success_rate"] <= 1.0 and np.isfinite(val["mean_return"])
+    assert sorted(val["cells"]) == sorted(CELLS)  # each cell's success, one case each here
+    assert val["success_rate"] == pytest.approx(np.mean(list(val["cells"].values())))
 
 
 def test_a_mixture_acts_a_batch_cell_by_cell_and_returns_it_in_episode_order(tmp_path):

@@ -65,14 +65,16 @@ class Mixture:
         return [records[e] for e in range(first, first + count)]
 
     def validate(self, policy: Policy, n_cases: int) -> dict:
-        """Greedy validation over the cells, ``n_cases`` in all (at least one per cell); means over the cells."""
+        """Greedy validation over the cells, ``n_cases`` in all (at least one per cell): means over the
+        cells, and each cell's success under ``cells`` (which worlds a run is weak in)."""
         per = max(1, n_cases // len(self.names))
         keys = ("success_rate", "collision_rate", "timeout_rate", "nav_time_s", "mean_return")
         rows = []
         for cfg in self.configs:
             recs = run_episodes(cfg, policy, cases_for("val", per), np.random.default_rng(0), batch_size=per)
             rows.append(summarize(recs, cfg.reward, cfg.sim.discomfort_dist_m))
-        return {k: _mean([r[k] for r in rows]) for k in keys}
+        means = {k: _mean([r[k] for r in rows]) for k in keys}
+        return {**means, "cells": {n: float(r["success_rate"]) for n, r in zip(self.names, rows, strict=True)}}
 
 
 def _mean(values: list[float]) -> float:
