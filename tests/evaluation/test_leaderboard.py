@@ -74,9 +74,11 @@ def test_cli_writes_and_checks_the_page(tmp_path, capsys):
     assert len(err) == 2 and all(line.startswith("crowdplan: error: ") for line in err)
 
 
-def test_the_published_leaderboard_is_up_to_date():
-    page = DOCS / "benchmark.md"
-    assert page.read_text() == leaderboard_markdown(load_results(DOCS / "data" / "suite"))
+@pytest.mark.parametrize("data, page", [("suite", "benchmark.md"), ("robust", "robust-recipes.md")])
+def test_the_published_leaderboards_are_up_to_date(data, page):
+    source = f"docs/data/{data}"
+    expected = leaderboard_markdown(load_results(DOCS / "data" / data), source, f"docs/{page}")
+    assert (DOCS / page).read_text() == expected
 
 
 def test_seed_results_are_one_row_with_their_spread_and_fill_the_readme_block(tmp_path):
