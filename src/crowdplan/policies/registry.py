@@ -28,7 +28,7 @@ def make_policy(
         mode: ``greedy`` or ``sample`` (A2CMP and SB3 models).
         label: the learned policy's name in results (``name`` by default).
         crowd: ``nearest`` lets a fixed-input DVL or A2CMP read the nearest humans of a larger crowd.
-        shield: behind the one-step safety shield (:class:`~crowdplan.policies.shield.Shielded`;
+        shield: behind the safety shield (:class:`~crowdplan.policies.shield.Shielded`;
             A2CMP models only, else a one-line error).
 
     ``module:factory``, ``path/to/file.py:factory`` and ``sb3:model.zip`` load plug-ins
