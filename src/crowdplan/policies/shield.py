@@ -61,29 +61,37 @@ class Shielded:
     def gaps_apart(self, obs: Observation, velocities: np.ndarray, steps: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """The gaps (B, K) to the nearest human over the next ``steps`` steps and to the nearest obstacle
         edge over the next step of candidate velocities (B, K, 2), apart (inf: none)."""
-        robot, dt = obs.robot, obs.time_step_s
+        return self.human_gaps(obs, velocities, steps), self.wall_gaps(obs, velocities)
+
+    def human_gaps(self, obs: Observation, velocities: np.ndarray, steps: int) -> np.ndarray:
+        """The gaps (B, K) to the nearest human over the next ``steps`` steps (inf: none)."""
+        robot, humans = obs.robot, obs.humans
         b, k = velocities.shape[:2]
-        pos = np.broadcast_to(robot[:, None, T.R_PX : T.R_PY + 1], (b, k, 2))
-        radius = np.broadcast_to(robot[:, None, T.R_RADIUS], (b, k))
-        human, wall = np.full((b, k), np.inf), np.full((b, k), np.inf)
-        humans = obs.humans
-        if humans.shape[1]:
-            real = humans[..., T.H_RADIUS] >= 0  # padding rows (radius -1) are no one
-            sep = min_separation(
-                pos,
-                velocities,
-                radius,
-                humans[:, None, :, T.H_PX : T.H_PY + 1],
-                humans[:, None, :, T.H_VX : T.H_VY + 1],
-                humans[:, None, :, T.H_RADIUS],
-                dt * steps,
-            )
-            human = np.where(real[:, None, :], sep, np.inf).min(axis=2)
+        if not humans.shape[1]:
+            return np.full((b, k), np.inf)
+        real = humans[..., T.H_RADIUS] >= 0  # padding rows (radius -1) are no one
+        sep = min_separation(
+            np.broadcast_to(robot[:, None, T.R_PX : T.R_PY + 1], (b, k, 2)),
+            velocities,
+            np.broadcast_to(robot[:, None, T.R_RADIUS], (b, k)),
+            humans[:, None, :, T.H_PX : T.H_PY + 1],
+            humans[:, None, :, T.H_VX : T.H_VY + 1],
+            humans[:, None, :, T.H_RADIUS],
+            obs.time_step_s * steps,
+        )
+        return np.where(real[:, None, :], sep, np.inf).min(axis=2)
+
+    def wall_gaps(self, obs: Observation, velocities: np.ndarray) -> np.ndarray:
+        """The gaps (B, K) to the nearest obstacle edge over the next step (inf: none): walls stand still,
+        so one step is enough (the robot can stop at the next decision)."""
+        robot, dt = obs.robot, obs.time_step_s
+        wall = np.full(velocities.shape[:2], np.inf)
         for i, shapes in enumerate(obs.obstacle_shapes or ()):
             if shapes:
-                swept = sweep_distance(pos[i], pos[i] + velocities[i] * dt, segments_of(shapes))
-                wall[i] = swept.min(axis=1) - radius[i]
-        return human, wall
+                pos = np.broadcast_to(robot[i, T.R_PX : T.R_PY + 1], velocities.shape[1:])
+                swept = sweep_distance(pos, pos + velocities[i] * dt, segments_of(shapes))
+                wall[i] = swept.min(axis=1) - robot[i, T.R_RADIUS]
+        return wall
 
     def _velocities(self, obs: Observation, index: np.ndarray, frame: np.ndarray) -> np.ndarray:
         """World velocities (B, K, 2) of action indices (B, K), each row in its own action frame."""
@@ -107,9 +115,10 @@ class Shielded:
         sub = obs.select(rows)
         every = np.broadcast_to(np.arange(probs.shape[1]), (len(rows), probs.shape[1]))
         candidates = self._velocities(sub, every, frame[rows])
+        wall = self.wall_gaps(sub, candidates)  # the same for every horizon
         best = np.full(len(rows), -1)
         for steps in range(h, 0, -1):  # the longest horizon over which some action is safe
-            human, wall = self.gaps_apart(sub, candidates, steps)
+            human = self.human_gaps(sub, candidates, steps)
             safe = (human >= 0.0) & (wall >= 0.0)
             pick = safe.any(axis=1) & (best < 0)
             best = np.where(pick, np.argmax(np.where(safe, probs[rows], -1.0), axis=1), best)

@@ -17,6 +17,7 @@ import numpy as np
 
 from crowdplan.config import SimConfig, WorldConfig
 from crowdplan.scenarios.base import ScenarioError
+from crowdplan.sim.obstacles import point_segment_distance
 from crowdplan.sim.tracks import load_scene, load_tracks
 
 EXAMPLE_TRACKS = "eth_ucy_example.txt"
@@ -75,7 +76,8 @@ def scene_window(rng, sim: SimConfig, world: WorldConfig, robot_pos, robot_goal,
             out[lo - g : hi - g + 1] = t[lo - k0 : hi - k0 + 1]
             tracks.append(out)
         if len(tracks) > n:
-            near = [float(_path_distance(t[np.isfinite(t[:, 0])], robot_pos, robot_goal).min()) for t in tracks]
+            path = np.array([[robot_pos, robot_goal]], dtype=float)  # the robot's straight line, as one segment
+            near = [float(point_segment_distance(t[np.isfinite(t[:, 0])], path).min()) for t in tracks]
             tracks = [tracks[j] for j in sorted(np.argsort(near, kind="stable")[:n].tolist())]
         here = [i for i, t in enumerate(tracks) if np.isfinite(t[0, 0])]
         gap = np.array([np.linalg.norm(tracks[i][0] - robot_pos) for i in here])
@@ -91,10 +93,3 @@ def scene_window(rng, sim: SimConfig, world: WorldConfig, robot_pos, robot_goal,
     starts = np.stack([s[0] if len(s) else PARKED for s in seen])
     goals = np.stack([s[-1] if len(s) else PARKED for s in seen])
     return starts.reshape(n, 2), goals.reshape(n, 2), tracks
-
-
-def _path_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distances of points (M, 2) to the segment a-b."""
-    ab = b - a
-    t = np.clip(((points - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
-    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
