@@ -57,7 +57,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=100, help="validation cases (default 100)")
     args = ap.parse_args(argv)
     try:
-        (cell,) = select_cells(args.cell)
+        cells = select_cells(args.cell)
+        if len(cells) != 1:
+            raise CrowdplanError(f"--cell takes one suite cell, got {len(cells)}: {', '.join(cells)}")
+        cell = cells[0]
         print(f"| robot in {cell} | success | collision | timeout | jammed episodes |")
         print("|---|---|---|---|---|")
         for label, (name, shield, extra) in ROBOTS.items():

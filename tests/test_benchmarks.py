@@ -7,6 +7,7 @@ import runpy
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_sgd.py"
@@ -259,7 +260,25 @@ def test_doorway_jams_prints_a_row_per_robot_and_refuses_an_unknown_cell(capsys,
     for line in rows[1:]:  # jammed out of at most the 2 episodes, of which only long ones count
         jams, long = re.search(r"\| (\d+) of (\d+) \|$", line).groups()
         assert 0 <= int(jams) <= int(long) <= 2
-    monkeypatch.setattr(sys, "argv", [str(JAMS), "--cell", "doorway"])
-    with pytest.raises(SystemExit) as done:
-        runpy.run_path(str(JAMS), run_name="__main__")
-    assert done.value.code == 2 and "doorway_jams: " in capsys.readouterr().err
+    for cell in ("doorway", "corridor-sf-5,room-sf-5"):
+        monkeypatch.setattr(sys, "argv", [str(JAMS), "--cell", cell])
+        with pytest.raises(SystemExit) as done:
+            runpy.run_path(str(JAMS), run_name="__main__")
+        err = capsys.readouterr().err
+        assert done.value.code == 2 and err.startswith("doorway_jams: ") and len(err.strip().splitlines()) == 1
+
+
+def test_a_jam_is_a_human_stopped_short_of_its_goal_for_the_last_ten_seconds():
+    from types import SimpleNamespace
+
+    jammed = runpy.run_path(str(JAMS))["jammed"]
+    window, steps = 40, 70
+    humans = np.zeros((steps, 2, 5))
+    humans[:, :, 2] = 1.0  # both walk at 1 m/s ...
+    goals = np.array([[5.0, 0.0], [0.0, 0.0]])  # ... the second has arrived (at the origin)
+    assert jammed(SimpleNamespace(humans=humans, human_goals=goals), window) is False
+    humans[-window:, 0, 2] = 0.0  # the first stops 5 m short for the last 10 s
+    assert jammed(SimpleNamespace(humans=humans, human_goals=goals), window) is True
+    humans[-window:, 1, 2], humans[-window:, 0, 2] = 0.0, 1.0  # stopped at its goal is no jam
+    assert jammed(SimpleNamespace(humans=humans, human_goals=goals), window) is False
+    assert jammed(SimpleNamespace(humans=humans[:50], human_goals=goals), window) is None  # under 15 s
