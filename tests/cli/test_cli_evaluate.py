@@ -72,9 +72,10 @@ def test_unicycle_flag_and_kinematics_mismatch(capsys):
     assert "no shipped a2cmp weights for a unicycle robot" in err and err.count("\n") == 1
 
 
-def test_shield_wraps_an_a2cmp_model_and_is_refused_for_dvl(capsys):
-    assert main(["evaluate", "--policy", "a2cmp", "--episodes", "2", "--json", "--shield"]) == 0
-    assert json.loads(capsys.readouterr().out)["episodes"] == 2
-    assert main(["evaluate", "--policy", "dvl", "--episodes", "1", "--shield"]) == 2
+def test_shield_wraps_a2cmp_and_dvl_models_and_is_refused_for_orca(capsys):
+    for policy in ("a2cmp", "dvl"):
+        assert main(["evaluate", "--policy", policy, "--episodes", "2", "--json", "--shield"]) == 0
+        assert json.loads(capsys.readouterr().out)["episodes"] == 2
+    assert main(["evaluate", "--policy", "orca", "--episodes", "1", "--shield"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("crowdplan: error: --shield needs a policy with a distribution")
+    assert len(err) == 1 and err[0].startswith("crowdplan: error: --shield needs a policy that ranks its actions")

@@ -96,6 +96,20 @@ def test_bad_types(overrides, fragment):
             "a2cmp.mixture: imitation runs in one world; train the mixture from a2cmp.init_from=MODEL",
         ),
         (["a2cmp.act_batch=0"], "a2cmp.act_batch: must be at least 1"),
+        (["dvl.mixture=all"], "dvl.mixture: 'all' is not one of none, suite"),
+        (["dvl.map_aware=true"], "dvl.map_aware: obstacle edges join the crowd, which only SARL's attention"),
+        (
+            ["dvl.map_aware=true", "dvl.value_net=attention"],
+            "dvl.map_aware: MapAware hides the robot's heading but the lookahead's next states carry",
+        ),
+        (
+            ["dvl.mixture=suite", "dvl.value_net=attention"],
+            "dvl.mixture: the suite's scenes have obstacles; set dvl.map_aware=true",
+        ),
+        (
+            ["dvl.mixture=suite", "dvl.value_net=attention", "dvl.map_aware=true", "dvl.heading_feature=false"],
+            "dvl.mixture: imitation runs in one world; train the mixture from a trained SARL with dvl.init_from",
+        ),
     ],
 )
 def test_bad_ranges(overrides, expected):

@@ -94,9 +94,10 @@ def test_dvl_heading_feature_and_action_frame_shape_the_lookahead(tmp_path):
 
 def test_dvl_learning_rates_momentum_batch_and_demonstrator_reach_the_updates(tmp_path, monkeypatch):
     import crowdplan.training.dvl as dvl
+    import crowdplan.training.imitation as imitation
 
     seen = {}
-    original_imitate, original_orca = dvl.imitate_value, dvl.OrcaPolicy
+    original_imitate, original_orca = dvl.imitate_value, imitation.OrcaPolicy
 
     def imitate(net, data, epochs, lr, momentum, batch_size, rng):
         seen["il"] = (lr, momentum, batch_size)
@@ -107,7 +108,7 @@ def test_dvl_learning_rates_momentum_batch_and_demonstrator_reach_the_updates(tm
         return original_orca(cfg)
 
     monkeypatch.setattr(dvl, "imitate_value", imitate)
-    monkeypatch.setattr(dvl, "OrcaPolicy", orca)
+    monkeypatch.setattr(imitation, "OrcaPolicy", orca)
     over = ["dvl.il_lr=0.02", "dvl.rl_lr=0.003", "dvl.momentum=0.5", "dvl.batch_size=7", "dvl.il_safety_space_m=0.2"]
     trainer = dvl.DVLTrainer(load_config(overrides=[*DVL_TINY, *over, "dvl.ensemble=1"]), tmp_path, progress=False)
     trainer.imitation()

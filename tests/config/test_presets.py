@@ -48,13 +48,13 @@ def test_table2_and_quick_presets_and_overrides_on_top():
     assert departures(load_config("table2")) == {"a2cmp.lr": 0.001, "a2cmp.entropy_coef": 0.01}
     quick = load_config("quick", ["dvl.rl_episodes=3"])
     assert quick.dvl.rl_episodes == 3 and quick.dvl.il_episodes == 40
-    assert preset_names() == ["paper", "quick", "robust", "table2"]
+    assert preset_names() == ["paper", "quick", "robust", "robust_sarl", "table2"]
 
 
 def test_an_unknown_preset_is_a_one_line_error_listing_the_presets(capsys):
     with pytest.raises(PresetError) as err:
         load_config("papr")
-    assert str(err.value) == "no config file or preset named 'papr'; presets: paper, quick, robust, table2"
+    assert str(err.value) == "no config file or preset named 'papr'; presets: paper, quick, robust, robust_sarl, table2"
     assert isinstance(err.value, CrowdplanError)
     assert main(["evaluate", "--config", "papr", "--episodes", "1"]) == 2
     assert capsys.readouterr().err == f"crowdplan: error: {err.value}\n"
@@ -80,3 +80,11 @@ def test_the_robust_preset_fine_tunes_the_shipped_attention_model_across_the_sui
         1,
     )
     assert cfg.reward.shaping == "progress"
+
+
+def test_the_robust_sarl_preset_fine_tunes_the_shipped_sarl_across_the_suite_without_shaping():
+    cfg = load_config("robust_sarl")
+    dc = cfg.dvl
+    assert (dc.value_net, dc.init_from, dc.map_aware, dc.mixture) == ("attention", "sarl", True, "suite")
+    assert (dc.batches_per_episode, dc.epsilon_start, dc.epsilon_end, dc.heading_feature) == (25, 0.1, 0.1, False)
+    assert cfg.reward.shaping == "none"  # the start's value means what the new targets mean

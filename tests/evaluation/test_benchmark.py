@@ -127,4 +127,4 @@ def test_the_shield_removes_the_robust_planners_wall_collisions_in_the_doorway_a
     assert data["command"] == "crowdplan benchmark --policy a2cmp_robust --episodes 1 --cells corridor-orca-5 --shield"
     assert main(["benchmark", "--policy", "orca", "--cells", "corridor-orca-5", "--episodes", "1", "--shield"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--shield needs a policy with a distribution" in err[0]
+    assert len(err) == 1 and "--shield needs a policy that ranks its actions" in err[0]

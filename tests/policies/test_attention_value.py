@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from crowdplan.policies.attention_value import LAST_RELU, N_HUMAN, N_SELF, STACKS, AttentionValue
+from crowdplan.policies.attention_value import LAST_RELU, N_HUMAN, N_SELF, STACKS, AttentionValue, pad_value_rows
 from crowdplan.policies.features import HUMAN_FEATURES
 
 
@@ -55,6 +55,17 @@ def test_rows_of_no_one_change_neither_values_nor_gradients():
     nobody[:, N_SELF:].reshape(6, 5, N_HUMAN)[..., HUMAN_FEATURES.index("radius")] = -1.0
     none = net(x[:, :N_SELF])  # nobody there pools nothing, as an empty crowd
     np.testing.assert_allclose(net(nobody), none, rtol=1e-5, atol=1e-6)
+
+
+def test_padding_adds_rows_of_no_one_to_a_common_width_and_refuses_a_ragged_one():
+    net = AttentionValue(np.random.default_rng(5))
+    x = _batch(b=4, n=2, seed=8)
+    padded = pad_value_rows(x, N_SELF + 5 * N_HUMAN)
+    assert padded.shape == (4, N_SELF + 5 * N_HUMAN) and pad_value_rows(x, x.shape[1]) is x
+    np.testing.assert_array_equal(padded[:, : x.shape[1]], x)
+    np.testing.assert_allclose(net(padded), net(x), rtol=1e-5, atol=1e-6)
+    with pytest.raises(ValueError, match="cannot pad value features"):
+        pad_value_rows(x, x.shape[1] + 3)
 
 
 def test_forward_and_gradients_match_autograd():

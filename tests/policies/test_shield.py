@@ -106,14 +106,14 @@ def test_padding_rows_are_no_one():
     assert out.action_index[0] == 5 and not out.extras["shielded"].any()
 
 
-def test_it_wraps_map_aware_policies_and_refuses_ones_without_an_action_distribution():
+def test_it_wraps_map_aware_policies_and_refuses_ones_that_do_not_rank_their_actions():
     wall = np.array([[0.4, -2.0], [0.4, 2.0]])
     obs = Observation(_robot([0.0, 0.0], [3.0, 0.0]), np.zeros((1, 0, T.HUMAN_DIM)), 0.25, obstacle_shapes=((wall,),))
     out = Shielded(MapAware(Preferring(_ranked([]))))
     assert out.name == "a2cmp"
     chosen = out.act(obs, np.random.default_rng(0))
     assert min(g[0, 0] for g in out.gaps_apart(obs, chosen.velocities[:, None])) >= 0.0
-    with pytest.raises(CrowdplanError, match="--shield needs a policy with a distribution") as err:
+    with pytest.raises(CrowdplanError, match="--shield needs a policy that ranks its actions") as err:
         Shielded(OrcaPolicy(OrcaConfig()))
     assert "\n" not in str(err.value)
 
@@ -173,3 +173,22 @@ def test_a_human_crossing_fast_is_avoided_over_the_horizon_not_only_the_next_ste
     assert held.min() >= 0.0
     with pytest.raises(CrowdplanError, match="at least one step"):
         Shielded(Preferring(_ranked([])), horizon_steps=0)
+
+
+def test_a_value_policy_is_shielded_by_its_action_values():
+    """DVL and SARL rank actions by value: an unsafe choice gives way to the highest-valued safe action."""
+    from crowdplan.config import Config
+    from crowdplan.policies.registry import make_policy
+
+    policy = make_policy("sarl", Config(), shield=True)
+    wall = np.array([[-1.67, -2.0], [-1.67, 2.0]])  # 0.03 m ahead of the robot's surface, across its way
+    far = _human([0.0, 4.0], [0.0, 0.0])  # SARL was trained among 5 humans; with one far away it heads for the goal
+    obs = Observation(_robot([-2.0, 0.0], [3.0, 0.0]), far, 0.25, obstacle_shapes=((wall,),))
+    plain = policy.inner.act(obs, np.random.default_rng(0))
+    out = policy.act(obs, np.random.default_rng(0))
+    assert out.extras["shielded"][0]  # SARL never saw walls: it drives at the goal, through this one
+    candidates = policy._velocities(obs, np.arange(81)[None], np.zeros(1))
+    safe = policy.wall_gaps(obs, candidates)[0] >= 0.0
+    assert not safe[plain.action_index[0]] and safe[out.action_index[0]]
+    values = plain.extras["action_values"][0]
+    assert values[out.action_index[0]] == values[safe].max()

@@ -1,4 +1,4 @@
-"""Training among obstacles and across the suite's worlds (a2cmp.map_aware, a2cmp.mixture, a2cmp.store_timeouts)."""
+"""Training among obstacles and across the suite's worlds: map_aware, mixture and init_from (A2CMP and SARL)."""
 
 import dataclasses
 import json
@@ -9,10 +9,14 @@ import torch
 
 from crowdplan import types as T
 from crowdplan.config import load_config
+from crowdplan.errors import CrowdplanError
 from crowdplan.evaluation.benchmark import CELLS
+from crowdplan.policies.attention_value import N_HUMAN, N_SELF
+from crowdplan.policies.features import HUMAN_FEATURES, value_input_dim
 from crowdplan.policies.loading import load_policy
 from crowdplan.policies.map_aware import MapAware
 from crowdplan.training.a2cmp import A2CMPTrainer
+from crowdplan.training.dvl import DVLTrainer
 from crowdplan.training.mixture import Mixture
 from crowdplan.types import joint_state_dim
 
@@ -114,3 +118,75 @@ def test_a_mixture_acts_a_batch_cell_by_cell_and_returns_it_in_episode_order(tmp
         assert rec.humans.shape[1] == trainer.mixture.configs[cell].sim.n_humans
         np.testing.assert_array_equal(rec.robot[0], alone.robot[0])  # episode i's own case, in its own cell
         np.testing.assert_array_equal(rec.humans[0], alone.humans[0])
+
+
+DVL_TINY = [
+    "dvl.rl_episodes=12",
+    "dvl.batches_per_episode=3",
+    "dvl.validation_every=6",
+    "dvl.validation_cases=3",
+    "dvl.checkpoint_every=4",
+    "dvl.memory_capacity=2000",
+]
+SARL_AWARE = [
+    *DVL_TINY,
+    "dvl.value_net=attention",
+    "dvl.init_from=sarl",
+    "dvl.map_aware=true",
+    "dvl.heading_feature=false",  # MapAware hides it
+]
+
+
+def test_a_sarl_warm_start_copies_the_start_and_a_different_network_is_a_one_line_error(tmp_path):
+    trainer = DVLTrainer(load_config(overrides=SARL_AWARE), tmp_path / "ok", progress=False)
+    start = load_policy("dvl", "sarl").value_net
+    for p, q, t in zip(trainer.model.parameters(), start.parameters(), trainer.target.parameters(), strict=True):
+        np.testing.assert_array_equal(p, q)
+        np.testing.assert_array_equal(t, q)
+    assert trainer.stage == "rl" and trainer.il_summary["warm_start"] == "sarl"
+    with pytest.raises(CrowdplanError, match=r"^dvl.init_from='dvl' is a different network from this run's"):
+        DVLTrainer(load_config(overrides=[*SARL_AWARE, "dvl.init_from=dvl"]), tmp_path / "bad", progress=False)
+    assert not (tmp_path / "bad").exists()  # refused before any folder was made
+
+
+def test_a_map_aware_sarl_run_learns_from_padded_views_resumes_bit_identically_and_loads_wrapped(tmp_path):
+    cfg = load_config(overrides=[*SARL_AWARE, "world.scene=corridor", "sim.n_humans=2", "dvl.rl_episodes=8"])
+    straight = DVLTrainer(cfg, tmp_path / "a", progress=False)
+    assert straight.width == value_input_dim(2 + 4)  # two humans and four obstacle edges
+    straight.train()
+    killed = DVLTrainer(cfg, tmp_path / "b", progress=False)
+    optimise = killed.optimise
+
+    def dies_at_episode_6(n):
+        if killed.episode + 1 == 6:
+            raise KeyboardInterrupt
+        return optimise(n)
+
+    killed.optimise = dies_at_episode_6
+    with pytest.raises(KeyboardInterrupt):
+        killed.train()
+    resumed = DVLTrainer(cfg, tmp_path / "b", resume=True, progress=False)
+    resumed.train()
+    for p, q in zip(straight.model.parameters(), resumed.model.parameters(), strict=True):
+        np.testing.assert_array_equal(p, q)
+    policy = load_policy("dvl", tmp_path / "a")
+    assert isinstance(policy, MapAware)
+    states = straight.memory.all()["state"]
+    radii = states[:, N_SELF + HUMAN_FEATURES.index("radius") :: N_HUMAN]
+    assert len(states) and np.all(radii >= 0)  # six entities fill all six slots: no padding here
+
+
+def test_a_sarl_suite_mixture_run_pads_to_the_widest_cell_and_validates_in_every_cell(tmp_path):
+    over = [*SARL_AWARE, "dvl.mixture=suite", "dvl.rl_episodes=4", f"dvl.validation_cases={len(CELLS)}"]
+    trainer = DVLTrainer(load_config(overrides=over), tmp_path / "mix", progress=False)
+    assert trainer.width == value_input_dim(trainer.mixture.entities)
+    trainer.train()
+    cells = [trainer.mixture.configs[trainer.mixture.pick(i)].sim.n_humans for i in range(4)]
+    rows = [json.loads(line) for line in (tmp_path / "mix" / "metrics.jsonl").read_text().splitlines()]
+    assert len(rows) == 4
+    val = json.loads((tmp_path / "mix" / "validation.jsonl").read_text().splitlines()[0])
+    assert sorted(val["cells"]) == sorted(CELLS)
+    states = trainer.memory.all()["state"]
+    radii = states[:, N_SELF + HUMAN_FEATURES.index("radius") :: N_HUMAN]
+    if len(states) and min(cells) < trainer.mixture.entities:  # a smaller cell's views end in rows of no one
+        assert (radii < 0).any()

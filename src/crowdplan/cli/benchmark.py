@@ -22,7 +22,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--policy", default="orca", help="orca, dvl, sarl, a2cmp, a2cmp_attention or straight")
     p.add_argument("--model", help="run folder, checkpoint or name of shipped weights (default: the shipped weights)")
     p.add_argument(
-        "--shield", action="store_true", help="veto actions that collide within the next second (A2CMP models)"
+        "--shield",
+        action="store_true",
+        help="veto actions that collide within the next second (A2CMP, DVL and SARL models)",
     )
     p.add_argument("--cells", help="comma-separated cells to run (default: all; an unknown name lists them)")
     p.add_argument("--episodes", type=positive_int, default=EPISODES, help=f"test cases per cell (default {EPISODES})")

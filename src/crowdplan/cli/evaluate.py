@@ -27,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--shield",
         action="store_true",
-        help="veto actions that collide within the next second (A2CMP models; crowdplan.policies.shield)",
+        help="veto actions that collide within the next second (A2CMP, DVL, SARL; crowdplan.policies.shield)",
     )
     p.add_argument(
         "--batch", type=int_in(1, 4096), default=1, help="episodes stepped at once (1 gives true per-step latency)"

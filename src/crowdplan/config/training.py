@@ -40,6 +40,9 @@ class DVLConfig:
     validation_every: int = 1000
     validation_cases: int = 100
     checkpoint_every: int = 500
+    init_from: str = ""  # warm start: RL begins from this DVL/SARL run, checkpoint or shipped name; no imitation
+    map_aware: bool = False  # act among obstacles: route subgoals, obstacle edges as entities, no heading (SARL)
+    mixture: str = "none"  # none: this config's world | suite: each episode in a benchmark-suite cell, radii 0.3-0.5 m
     # V(s) averaged with V(mirror s): off | decide (validated, kept and evaluated decisions) |
     # train (also acting in training and TD targets, plus mirrored minibatch rows)
     mirror: str = "train"
@@ -70,6 +73,28 @@ class DVLConfig:
         _choice(self.slot_order, "dvl.slot_order", ("decision", "candidate"))
         _check(self.ensemble >= 1, "dvl.ensemble", "must be at least 1")
         _choice(self.mirror, "dvl.mirror", ("off", "decide", "train"))
+        _choice(self.mixture, "dvl.mixture", ("none", "suite"))
+        _check(
+            not self.map_aware or self.value_net == "attention",
+            "dvl.map_aware",
+            "obstacle edges join the crowd, which only SARL's attention value reads; set dvl.value_net=attention",
+        )
+        _check(
+            not (self.map_aware and self.heading_feature),
+            "dvl.map_aware",
+            "MapAware hides the robot's heading but the lookahead's next states carry their candidates'; "
+            "set dvl.heading_feature=false",
+        )
+        _check(
+            self.mixture == "none" or self.map_aware,
+            "dvl.mixture",
+            "the suite's scenes have obstacles; set dvl.map_aware=true",
+        )
+        _check(
+            self.mixture == "none" or bool(self.init_from),
+            "dvl.mixture",
+            "imitation runs in one world; train the mixture from a trained SARL with dvl.init_from=MODEL",
+        )
 
     @property
     def mirrored_decisions(self) -> bool:

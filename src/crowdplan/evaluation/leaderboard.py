@@ -14,7 +14,18 @@ from pathlib import Path
 from crowdplan.errors import CrowdplanError
 
 # Policies in this order first (the baselines, then the shipped models); any others after, by name.
-ORDER = ("straight", "orca", "dvl", "sarl", "a2cmp", "a2cmp_attention", "a2cmp_robust", "a2cmp_robust_shield")
+ORDER = (
+    "straight",
+    "orca",
+    "dvl",
+    "sarl",
+    "a2cmp",
+    "a2cmp_attention",
+    "sarl_robust",
+    "sarl_robust_shield",
+    "a2cmp_robust",
+    "a2cmp_robust_shield",
+)
 SEED = re.compile(r"^(?P<policy>.+)-s(?P<seed>\d+)$")  # labels <policy>-s<k>: seed k of one training recipe
 README_BEGIN, README_END = "<!-- benchmark:means -->", "<!-- /benchmark:means -->"
 INTRO = """\
@@ -28,8 +39,9 @@ the robot's velocity and the straight line to its goal; *of which obstacles* the
 wall, pillar or table. DVL, SARL, A2CMP and A2CMP-attention are the shipped weights, trained in the
 paper's open world of 5 ORCA humans, and drive as if there were no walls. `a2cmp_robust` is
 A2CMP-attention fine-tuned across the suite's worlds on training cases
-([world.md](world.md#learned-policies-among-obstacles)), and `a2cmp_robust_shield` the same models
-behind the safety shield (`--shield`, [world.md](world.md#the-safety-shield)); results
+([world.md](world.md#learned-policies-among-obstacles)), `sarl_robust` the shipped SARL fine-tuned
+the same way by deep V-learning, and `<policy>_shield` the same models behind the safety shield
+(`--shield`, [world.md](world.md#the-safety-shield)); results
 labelled `<policy>-s<k>` are training seeds of one recipe, shown as one row, mean ± sample standard
 deviation over the seeds.
 *Run time* is one run on the shared 2-core machine (the sum over seeds for a seeds row).\

@@ -163,3 +163,19 @@ class AttentionValue(NumpyRegressor):
                 if w.shape != ws[i].shape or b.shape != bs[i].shape:
                     raise KeyError(f"{k}{i} has shape {w.shape}, expected {ws[i].shape}")
                 ws[i], bs[i] = w.astype(np.float32).copy(), b.astype(np.float32).copy()
+
+
+def pad_value_rows(x: np.ndarray, width: int) -> np.ndarray:
+    """Value features (..., 6 + 7N) padded to ``width`` values with rows of no one (negative radius).
+
+    :class:`AttentionValue` leaves such rows out of the crowd mean and the attention, so a
+    padded state has the value of the unpadded one; minibatches of mixed crowd sizes stack.
+    """
+    missing = width - x.shape[-1]
+    if missing < 0 or missing % N_HUMAN:
+        raise ValueError(f"cannot pad value features of {x.shape[-1]} values to {width}")
+    if not missing:
+        return x
+    pad = np.zeros((*x.shape[:-1], missing // N_HUMAN, N_HUMAN), dtype=x.dtype)
+    pad[..., HUMAN_FEATURES.index("radius")] = -1.0
+    return np.concatenate([x, pad.reshape(*x.shape[:-1], missing)], axis=-1)

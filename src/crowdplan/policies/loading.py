@@ -66,7 +66,7 @@ def load_policy(
             dc = dataclasses.replace(cfg.dvl, ensemble=members)
             net = build_value_net(dc, meta["input_dim"], np.random.default_rng(0), meta.get("architecture"))
             net.load_state_dict({k: v.numpy() for k, v in unprefixed("model.", tensors).items()})
-            return DVLPolicy(
+            value = DVLPolicy(
                 net,
                 actions,
                 cfg.reward,
@@ -79,6 +79,7 @@ def load_policy(
                 crowd=crowd,
                 checkpoint_meta=meta,
             )
+            return _map_aware(value) if cfg.dvl.map_aware else value
         from crowdplan.policies.a2cmp import A2CMPPolicy
         from crowdplan.policies.networks import build_network
 
@@ -94,12 +95,15 @@ def load_policy(
             net.eval(), actions, cfg.a2cmp.frame, mode=mode, name=name or kind, crowd=crowd, checkpoint_meta=meta
         )
         policy = policy.freeze()
-        if cfg.a2cmp.map_aware:  # trained through MapAware: it must act through it too
-            from crowdplan.policies.map_aware import MapAware
-
-            return MapAware(policy)
-        return policy
+        return _map_aware(policy) if cfg.a2cmp.map_aware else policy
     except (KeyError, RuntimeError) as err:
         raise CheckpointError(
             f"checkpoint {str(path)!r} does not match the {kind} network: {str(err).splitlines()[0]}"
         ) from None
+
+
+def _map_aware(policy):
+    """A model trained through MapAware must act through it too."""
+    from crowdplan.policies.map_aware import MapAware
+
+    return MapAware(policy)

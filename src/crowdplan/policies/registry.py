@@ -7,7 +7,7 @@ from pathlib import Path
 from crowdplan.config import Config
 from crowdplan.errors import CrowdplanError
 
-POLICY_NAMES = ("orca", "dvl", "sarl", "a2cmp", "a2cmp_attention", "a2cmp_robust", "straight")
+POLICY_NAMES = ("orca", "dvl", "sarl", "sarl_robust", "a2cmp", "a2cmp_attention", "a2cmp_robust", "straight")
 
 
 def make_policy(
@@ -29,7 +29,7 @@ def make_policy(
         label: the learned policy's name in results (``name`` by default).
         crowd: ``nearest`` lets a fixed-input DVL or A2CMP read the nearest humans of a larger crowd.
         shield: behind the safety shield (:class:`~crowdplan.policies.shield.Shielded`;
-            A2CMP models only, else a one-line error).
+            A2CMP, DVL and SARL models, else a one-line error).
 
     ``module:factory``, ``path/to/file.py:factory`` and ``sb3:model.zip`` load plug-ins
     (:mod:`crowdplan.policies.plugins`).
@@ -55,13 +55,13 @@ def _build(name: str, cfg: Config, model: str | Path | None, mode: str, label: s
         from crowdplan.policies.straight import StraightLinePolicy
 
         return StraightLinePolicy()
-    if name in ("dvl", "sarl", "a2cmp", "a2cmp_attention", "a2cmp_robust"):
+    if name in ("dvl", "sarl", "sarl_robust", "a2cmp", "a2cmp_attention", "a2cmp_robust"):
         from crowdplan.policies.loading import load_policy
 
-        kind = "dvl" if name in ("dvl", "sarl") else "a2cmp"
+        kind = "dvl" if name in ("dvl", "sarl", "sarl_robust") else "a2cmp"
         where = model if model is not None else shipped_weights(name, cfg)
         policy = load_policy(kind, where, mode=mode, name=label or name, crowd=crowd)
-        if name == "sarl" and not policy.crowd_size_free:
+        if name.startswith("sarl") and not policy.crowd_size_free:
             raise CrowdplanError(f"model {str(model)!r} is a DVL with an MLP value; use --policy dvl for it")
         return _check_kinematics(policy, cfg, model)
     raise CrowdplanError(
@@ -81,6 +81,7 @@ def shipped_weights(name: str, cfg: Config) -> Path:
             "sarl": "crowdplan train dvl --set dvl.value_net=attention",
             "a2cmp_attention": "crowdplan train a2cmp --set a2cmp.encoder=attention",
             "a2cmp_robust": "crowdplan train a2cmp --config robust",
+            "sarl_robust": "crowdplan train dvl --config robust_sarl",
         }.get(name, f"crowdplan train {name}")
         robot = " --unicycle" if cfg.sim.kinematics == "unicycle" else ""
         raise CrowdplanError(

@@ -10,9 +10,10 @@ velocity: against walls over the next step (the robot can stop at the next
 decision), against humans over :data:`HORIZON_STEPS` steps of the action held (a
 human faster than the robot, or crossing its path, cannot be dodged in the step
 after it is one step away). It changes a decision only when the policy's own
-choice would collide under that prediction; it then takes the most probable action
-that would not, over the longest horizon for which one exists. If every action
-would collide even within one step, it keeps clear of the walls, which are
+choice would collide under that prediction; it then takes the best-ranked action
+that would not (A2CMP's most probable, a DVL's or SARL's highest valued), over
+the longest horizon for which one exists. If every action would collide even
+within one step, it keeps clear of the walls, which are
 certain, and takes the largest gap to the humans among the actions that do (the
 largest gap of all if none does). Humans who turn can still collide: it is a
 filter, not a guarantee. The horizon's measurements are in docs/world.md.
@@ -28,6 +29,7 @@ from crowdplan import types as T
 from crowdplan.errors import CrowdplanError
 from crowdplan.policies.a2cmp import A2CMPPolicy
 from crowdplan.policies.base import Observation, Policy, PolicyOutput
+from crowdplan.policies.dvl import DVLPolicy
 from crowdplan.sim.geometry import min_separation
 from crowdplan.sim.obstacles import segments_of, sweep_distance
 
@@ -35,20 +37,21 @@ HORIZON_STEPS = 4  # 1 s at the paper's 0.25 s step: long enough to step out of 
 
 
 class Shielded:
-    """Wraps a policy with a discrete action set whose output carries ``action_probs`` and ``action_frame_rad``
-    (A2CMP, A2CMP-attention and :class:`~crowdplan.policies.map_aware.MapAware` over them)."""
+    """Wraps a policy with a discrete action set whose output ranks its actions (``action_probs``, or a DVL's
+    ``action_values``) and carries ``action_frame_rad``: A2CMP, DVL and SARL models, and
+    :class:`~crowdplan.policies.map_aware.MapAware` over them."""
 
     def __init__(self, inner: Policy, horizon_steps: int = HORIZON_STEPS) -> None:
         if horizon_steps < 1:
             raise CrowdplanError(f"the shield's horizon is at least one step, got {horizon_steps}")
         self.horizon_steps = int(horizon_steps)
         base = inner
-        while not isinstance(base, A2CMPPolicy) and hasattr(base, "inner"):
+        while not isinstance(base, A2CMPPolicy | DVLPolicy) and hasattr(base, "inner"):
             base = base.inner
-        if not isinstance(base, A2CMPPolicy):
+        if not isinstance(base, A2CMPPolicy | DVLPolicy):
             raise CrowdplanError(
-                f"--shield needs a policy with a distribution over its actions (a2cmp, a2cmp_attention, "
-                f"a2cmp_robust); {inner.name!r} has none"
+                f"--shield needs a policy that ranks its actions (a2cmp, a2cmp_attention, a2cmp_robust, dvl, "
+                f"sarl); {inner.name!r} does not"
             )
         self.inner = inner
         self.name = inner.name
@@ -102,7 +105,7 @@ class Shielded:
 
     def act(self, obs: Observation, rng: np.random.Generator) -> PolicyOutput:
         out = self.inner.act(obs, rng)
-        probs = out.extras["action_probs"]
+        rank = out.extras["action_probs"] if "action_probs" in out.extras else out.extras["action_values"]
         frame = np.asarray(out.extras["action_frame_rad"], dtype=float).reshape(-1)
         chosen = out.action_index
         h = self.horizon_steps
@@ -113,7 +116,7 @@ class Shielded:
             return dataclasses.replace(out, extras={**out.extras, "shielded": unsafe})
         rows = np.flatnonzero(unsafe)
         sub = obs.select(rows)
-        every = np.broadcast_to(np.arange(probs.shape[1]), (len(rows), probs.shape[1]))
+        every = np.broadcast_to(np.arange(rank.shape[1]), (len(rows), rank.shape[1]))
         candidates = self._velocities(sub, every, frame[rows])
         wall = self.wall_gaps(sub, candidates)  # the same for every horizon
         best = np.full(len(rows), -1)
@@ -121,7 +124,7 @@ class Shielded:
             human = self.human_gaps(sub, candidates, steps)
             safe = (human >= 0.0) & (wall >= 0.0)
             pick = safe.any(axis=1) & (best < 0)
-            best = np.where(pick, np.argmax(np.where(safe, probs[rows], -1.0), axis=1), best)
+            best = np.where(pick, np.argmax(np.where(safe, rank[rows], -np.inf), axis=1), best)
             if (best >= 0).all():
                 break  # every row has its action: no fallback needs the shorter horizons
         # Where no action is safe, walls come first (they are certain; a predicted human may turn

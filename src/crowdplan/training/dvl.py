@@ -12,6 +12,10 @@ is :meth:`TrainingLoop.reinforcement_learning`):
   it, not every step: CrowdNav's schedule), each with TD targets from V_target.
 - line 13, :meth:`DVLTrainer.sync`: V_target <- V every K episodes (CrowdNav's
   schedule; the paper's line 13 says every episode).
+
+``dvl.init_from`` starts RL from a trained model instead of lines 1-3, and SARL can
+act through :class:`~crowdplan.policies.map_aware.MapAware` (``dvl.map_aware``) across
+the benchmark's worlds (``dvl.mixture``), as A2CMP's robust recipe does.
 """
 
 from __future__ import annotations
@@ -23,28 +27,31 @@ import numpy as np
 
 from crowdplan.config import Config
 from crowdplan.envs.actions import ActionSet
+from crowdplan.policies.attention_value import pad_value_rows
+from crowdplan.policies.base import Policy
 from crowdplan.policies.dvl import DVLPolicy
 from crowdplan.policies.ensemble_value import EnsembleMLP, member_mean
 from crowdplan.policies.exploration import EpsilonGreedy
 from crowdplan.policies.features import mirror_features, value_features, value_input_dim
 from crowdplan.policies.loading import build_value_net
-from crowdplan.policies.orca import OrcaPolicy
+from crowdplan.policies.map_aware import MapAware
 from crowdplan.rollout import Case, EpisodeRecord, run_episodes
 from crowdplan.training.common import (
     episode_metrics,
     flushing_denormals,
-    progress_bar,
     qualified,
     setup_threads,
     stream_seed,
     transitions,
 )
 from crowdplan.training.dvl_state import load_state, save_state
-from crowdplan.training.imitation import collect_demonstrations, demonstration_arrays, imitate_value, only_timeouts
+from crowdplan.training.imitation import demonstration_arrays, imitate_value, only_timeouts, orca_demonstrations
 from crowdplan.training.loop import TrainingLoop
 from crowdplan.training.losses import td_targets
 from crowdplan.training.member_worker import MemberWorker, sgd_steps
 from crowdplan.training.memory import ReplayMemory
+from crowdplan.training.mixture import Mixture, entities, seen_transitions
+from crowdplan.training.warm_start import copy_dvl_start, dvl_start
 
 
 def epsilon_at(episode: int, start: float, end: float, decay_episodes: int) -> float:
@@ -70,11 +77,13 @@ class DVLTrainer(TrainingLoop):
         self.workers = workers  # processes for the demonstrations and the ensemble's members; 1: this one
         self.members_worker: MemberWorker | None = None
         self.schedule, self.label = cfg.dvl, "dvl"
+        start = dvl_start(cfg) if self.dc.init_from and not resume else None  # checked before any folder
         self.run_dir = self.open_run_dir(run_dir, cfg, "dvl", resume, overwrite)
         self.progress = progress
         setup_threads(cfg.seed)
         self.actions = ActionSet(cfg.actions, cfg.sim)
-        d = value_input_dim(cfg.sim.n_humans)
+        self.mixture = Mixture(cfg) if self.dc.mixture == "suite" else None
+        self.width = d = value_input_dim(entities(cfg, self.mixture, self.dc.map_aware))  # stored states' width
         self.model = build_value_net(self.dc, d, np.random.default_rng(np.random.SeedSequence([cfg.seed, 12])))
         self.target = build_value_net(self.dc, d, np.random.default_rng(0))
         self.target.copy_from(self.model)
@@ -97,12 +106,16 @@ class DVLTrainer(TrainingLoop):
         self.note_missing_checkpoint(resume)
         if resume and (self.run_dir / "checkpoints" / "last.safetensors").is_file():
             self._load(self.run_dir / "checkpoints" / "last.safetensors")
+        elif self.dc.init_from:
+            self.il_summary = copy_dvl_start(start or dvl_start(cfg), self.model, self.target, self.dc.init_from)
+            self.stage = "rl"
 
     # -- policy views ------------------------------------------------------------------------
-    def policy(self, mirror: bool | None = None) -> DVLPolicy:
-        """The lookahead on the live weights; ``mirror`` defaults to acting's setting (``dvl.mirror = "train"``)."""
+    def policy(self, mirror: bool | None = None) -> Policy:
+        """The lookahead on the live weights (through MapAware with ``dvl.map_aware``); ``mirror`` defaults
+        to acting's setting (``dvl.mirror = "train"``)."""
         dc = self.dc
-        return DVLPolicy(
+        inner = DVLPolicy(
             self.model,
             self.actions,
             self.cfg.reward,
@@ -112,6 +125,7 @@ class DVLTrainer(TrainingLoop):
             dc.slot_order,
             dc.mirrored_training if mirror is None else mirror,
         )
+        return MapAware(inner) if dc.map_aware else inner
 
     def _encode(self, robot, humans):
         return value_features(robot, humans, self.dc.heading_feature)
@@ -120,7 +134,7 @@ class DVLTrainer(TrainingLoop):
     def imitation(self) -> None:
         """Algorithm 1 lines 1-3: V from demonstrations D (line 1); E <- D (line 3); V_target <- V (line 2)."""
         cfg = self.cfg
-        recs = self.demonstrations()
+        recs = orca_demonstrations(self.cfg, self.rng, self.progress, self.workers)
         data = demonstration_arrays(recs, self._encode, cfg)
         losses = imitate_value(
             self.model, data, self.dc.il_epochs, self.dc.il_lr, self.dc.momentum, self.dc.batch_size, self.rng
@@ -138,36 +152,24 @@ class DVLTrainer(TrainingLoop):
         self.stage = "rl"
         self._save("last")
 
-    def demonstrations(self) -> list[EpisodeRecord]:
-        """D: the qualified episodes of ORCA with a wider safety space (``dvl.il_safety_space_m``)."""
-        cfg = self.cfg
-        demo_orca = OrcaPolicy(
-            type(cfg.orca)(**{**cfg.orca.__dict__, "robot_safety_space_m": self.dc.il_safety_space_m})
-        )
-        bar = progress_bar(self.dc.il_episodes, 0, "dvl demonstrations (ORCA)", self.progress)
-        recs = collect_demonstrations(
-            cfg,
-            demo_orca,
-            self.dc.il_episodes,
-            stream_seed(cfg.seed, "orca_demos"),
-            self.rng,
-            bar=bar,
-            workers=self.workers,
-        )
-        bar.close()
-        return recs  # not empty: the config asks for at least 1 (config/limits.py)
-
     def act(self, epsilon: float) -> EpisodeRecord:
         """Algorithm 1 lines 5-7: one training episode, each step the lookahead's argmax or, with
         probability ``epsilon``, a random action."""
-        explorer = EpsilonGreedy(self.policy(), self.actions, epsilon)
-        case = Case("train", self.episode, stream_seed(self.cfg.seed, "dvl_rl"))
-        (rec,) = run_episodes(self.cfg, explorer, [case], self.rng)
+        explorer = EpsilonGreedy(self.policy(), self.actions, epsilon)  # type: ignore[arg-type]  # MapAware too
+        stream = stream_seed(self.cfg.seed, "dvl_rl")
+        if self.mixture is not None:  # the episode in its suite cell
+            return self.mixture.run(explorer, self.episode, 1, stream, self.rng)[0]
+        (rec,) = run_episodes(self.cfg, explorer, [Case("train", self.episode, stream)], self.rng)
         return rec
 
     def store(self, rec: EpisodeRecord) -> None:
-        """Algorithm 1 line 8: every step into E, exploratory ones too, if the episode qualified."""
-        if qualified(rec):
+        """Algorithm 1 line 8: every step into E, exploratory ones too, if the episode qualified
+        (through MapAware, the views the network saw, padded to one width)."""
+        if not qualified(rec):
+            return
+        if self.dc.map_aware:
+            self._push(**seen_transitions(rec, self._encode, self.cfg, self.width, pad_value_rows))
+        else:
             self._push(**transitions(rec, self._encode, self.cfg))
 
     def optimise(self, n_batches: int) -> float:
@@ -281,9 +283,14 @@ class DVLTrainer(TrainingLoop):
             self.target.copy_from(self.model)
             self.next_values = None
 
-    def greedy_policy(self) -> DVLPolicy:
+    def greedy_policy(self) -> Policy:
         """What validation scores and checkpoints ship (the policy ``load_policy`` rebuilds)."""
         return self.policy(mirror=self.dc.mirrored_decisions)
+
+    def validation_summary(self) -> dict:
+        if self.mixture is None:
+            return super().validation_summary()
+        return self.mixture.validate(self.greedy_policy(), self.dc.validation_cases)
 
     # -- checkpoints (crowdplan.training.dvl_state) --------------------------------------------
     def _save(self, which: str) -> None:

@@ -12,8 +12,9 @@ from crowdplan.config import Config
 from crowdplan.envs.rewards import step_discount
 from crowdplan.parallel_rollout import run_chunks
 from crowdplan.policies.base import Observation, Policy
+from crowdplan.policies.orca import OrcaPolicy
 from crowdplan.rollout import Case, EpisodeRecord, run_episodes
-from crowdplan.training.common import flushing_denormals, qualified
+from crowdplan.training.common import flushing_denormals, progress_bar, qualified, stream_seed
 from crowdplan.training.experience_updates import supported
 from crowdplan.training.imitation_steps import ImitationSteps
 from crowdplan.training.losses import discounted_returns
@@ -209,3 +210,13 @@ def _imitate_in_numpy(
             history.append(row)
     steps.write_back()
     return history
+
+
+def orca_demonstrations(cfg: Config, rng: np.random.Generator, progress: bool, workers: int) -> list[EpisodeRecord]:
+    """DVL's D: the qualified episodes of ORCA with a wider safety space (``dvl.il_safety_space_m``)."""
+    demo_orca = OrcaPolicy(type(cfg.orca)(**{**cfg.orca.__dict__, "robot_safety_space_m": cfg.dvl.il_safety_space_m}))
+    bar = progress_bar(cfg.dvl.il_episodes, 0, "dvl demonstrations (ORCA)", progress)
+    seed = stream_seed(cfg.seed, "orca_demos")
+    recs = collect_demonstrations(cfg, demo_orca, cfg.dvl.il_episodes, seed, rng, bar=bar, workers=workers)
+    bar.close()
+    return recs  # not empty: the config asks for at least 1 (config/limits.py)

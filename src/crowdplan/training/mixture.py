@@ -1,4 +1,4 @@
-"""Training among obstacles (``a2cmp.map_aware``) and across the benchmark's worlds (``a2cmp.mixture``).
+"""Training among obstacles (``map_aware``) and across the benchmark's worlds (``mixture``), for A2CMP and SARL.
 
 A planner trained in one world is judged in eighteen (docs/benchmark.md), so the
 robust planner trains in all of them: every RL episode is drawn in one cell of
@@ -83,23 +83,28 @@ def _mean(values: list[float]) -> float:
     return float(np.mean(finite)) if finite else float("nan")
 
 
-def state_width(cfg: Config, mixture: Mixture | None) -> int:
-    """Values per stored state: the joint state of the most entities any training world shows."""
+def entities(cfg: Config, mixture: Mixture | None, map_aware: bool) -> int:
+    """The most entities (humans, and obstacle edges through MapAware) any training world shows."""
     if mixture is not None:
-        return joint_state_dim(mixture.entities)
-    if cfg.a2cmp.map_aware:
-        return joint_state_dim(cfg.sim.n_humans + n_observed_obstacles(cfg.world))
-    return joint_state_dim(cfg.sim.n_humans)
+        return mixture.entities
+    return cfg.sim.n_humans + (n_observed_obstacles(cfg.world) if map_aware else 0)
 
 
-def seen_transitions(rec: EpisodeRecord, encode: Callable, cfg: Config, width: int) -> dict[str, np.ndarray]:
-    """Transitions in the views MapAware recorded at each decision, padded to ``width`` values.
+def state_width(cfg: Config, mixture: Mixture | None) -> int:
+    """Values per stored A2CMP state: the joint state of the most entities any training world shows."""
+    return joint_state_dim(entities(cfg, mixture, cfg.a2cmp.map_aware))
+
+
+def seen_transitions(
+    rec: EpisodeRecord, encode: Callable, cfg: Config, width: int, pad: Callable = pad_entities
+) -> dict[str, np.ndarray]:
+    """Transitions in the views MapAware recorded at each decision, padded to ``width`` values by ``pad``.
 
     The state an episode ends in was never shown, so a goal or collision (terminal, its
     value 0) repeats the last view, and a timeout drops its last step, whose target would
     bootstrap from that unseen state.
     """
-    seen = pad_entities(encode(rec.extras["seen_robot"], rec.extras["seen_humans"]), width)
+    seen = pad(encode(rec.extras["seen_robot"], rec.extras["seen_humans"]), width)
     tr = transitions(rec, encode, cfg, states=np.concatenate([seen, seen[-1:]]))
     if rec.outcome == Outcome.TIMEOUT:
         tr = {k: v[:-1] for k, v in tr.items()}

@@ -1,4 +1,4 @@
-"""A2CMP warm start (``a2cmp.init_from``): RL begins from a trained A2CMP's weights, with no imitation.
+"""Warm starts (``a2cmp.init_from``, ``dvl.init_from``): RL begins from a trained model's weights, with no imitation.
 
 Curriculum for dense crowds: the attention trunk reads any number of humans, so a model
 trained on a sparse crowd is a sound start in a denser one; Table 1's MLP needs the same
@@ -13,6 +13,8 @@ from crowdplan.config import Config
 from crowdplan.envs.actions import ActionSet
 from crowdplan.errors import CrowdplanError
 from crowdplan.policies.a2cmp import A2CMPPolicy
+from crowdplan.policies.features import value_input_dim
+from crowdplan.policies.mlp import NumpyRegressor
 from crowdplan.types import joint_state_dim
 
 
@@ -51,6 +53,50 @@ def copy_warm_start(src: A2CMPPolicy, learner: nn.Module, behaviour: nn.Module, 
     behaviour.load_state_dict(learner.state_dict())
     meta = src.checkpoint_meta
     assert meta is not None, "warm_start_source loads the start from its checkpoint"
+    return {
+        "warm_start": str(init_from),
+        "source_episode": meta.get("episode"),
+        "source_humans": config_from_stored_toml(meta["config_toml"]).sim.n_humans,
+        "source_validation": meta.get("best_validation"),
+    }
+
+
+def dvl_start(cfg: Config):
+    """The trained DVL or SARL named by ``dvl.init_from``, checked to read this run's features and actions.
+
+    A value is only meaningful to the lookahead it was trained with, so the start must match, except
+    that ``dvl.heading_feature`` may differ: the input has the same size, and without it the heading reads 0.
+    """
+    from crowdplan.config.legacy import config_from_stored_toml
+    from crowdplan.policies.loading import load_policy
+
+    dc = cfg.dvl
+    src = load_policy("dvl", dc.init_from)
+    meta = src.checkpoint_meta
+    theirs, actions = config_from_stored_toml(meta["config_toml"]).dvl, ActionSet(cfg.actions, cfg.sim)
+    mlp = (meta["input_dim"], getattr(src.value_net, "members", 1)) == (value_input_dim(cfg.sim.n_humans), dc.ensemble)
+    same = (
+        (meta.get("value_net") or "mlp") == dc.value_net
+        and tuple(meta["hidden_sizes"]) == tuple(dc.hidden_sizes)
+        and (dc.value_net == "attention" or mlp)
+        and theirs.action_frame == dc.action_frame
+        and (src.actions.n, src.actions.kinematics) == (actions.n, actions.kinematics)
+    )
+    if not same:
+        raise CrowdplanError(
+            f"dvl.init_from={dc.init_from!r} is a different network from this run's; train the warm start with "
+            "the same dvl.value_net, dvl.hidden_sizes, dvl.ensemble, features, actions and kinematics"
+        )
+    return src
+
+
+def copy_dvl_start(src, model: NumpyRegressor, target: NumpyRegressor, init_from: str) -> dict:
+    """Copy the start's weights into the value network and its target; returns the run's record of the start."""
+    from crowdplan.config.legacy import config_from_stored_toml
+
+    model.load_state_dict(src.value_net.state_dict())
+    target.copy_from(model)
+    meta = src.checkpoint_meta
     return {
         "warm_start": str(init_from),
         "source_episode": meta.get("episode"),
