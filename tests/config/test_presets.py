@@ -85,6 +85,12 @@ def test_the_robust_preset_fine_tunes_the_shipped_attention_model_across_the_sui
 def test_the_robust_sarl_preset_fine_tunes_the_shipped_sarl_across_the_suite_without_shaping():
     cfg = load_config("robust_sarl")
     dc = cfg.dvl
-    assert (dc.value_net, dc.init_from, dc.map_aware, dc.mixture) == ("attention", "sarl", True, "suite")
+    assert (dc.value_net, dc.init_from, dc.map_aware, dc.mixture, dc.store_timeouts) == (
+        "attention",
+        "sarl",
+        True,
+        "suite",
+        True,
+    )
     assert (dc.batches_per_episode, dc.epsilon_start, dc.epsilon_end, dc.heading_feature) == (25, 0.1, 0.1, False)
     assert cfg.reward.shaping == "none"  # the start's value means what the new targets mean

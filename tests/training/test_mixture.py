@@ -190,3 +190,28 @@ def test_a_sarl_suite_mixture_run_pads_to_the_widest_cell_and_validates_in_every
     radii = states[:, N_SELF + HUMAN_FEATURES.index("radius") :: N_HUMAN]
     if len(states) and min(cells) < trainer.mixture.entities:  # a smaller cell's views end in rows of no one
         assert (radii < 0).any()
+
+
+@pytest.mark.parametrize("aware", [False, True])
+def test_dvl_store_timeouts_keeps_a_timed_out_episode_truncated_not_terminal(tmp_path, aware):
+    over = [*SARL_AWARE, "world.scene=corridor", "sim.n_humans=2"] if aware else DVL_TINY
+    for keep in (False, True):
+        cfg = load_config(overrides=[*over, f"dvl.store_timeouts={str(keep).lower()}"])
+        trainer = DVLTrainer(cfg, tmp_path / str(keep), progress=False)
+        rec = trainer.act(0.0)
+        timeout = dataclasses.replace(rec, outcome=T.Outcome.TIMEOUT)
+        trainer.store(timeout)
+        # through MapAware the last step goes (its next state was never shown); otherwise it bootstraps from it
+        assert len(trainer.memory) == (0 if not keep else rec.steps - 1 if aware else rec.steps)
+    stored = trainer.memory.all()
+    assert not stored["done"].any() and stored["state"].shape[1] == trainer.width
+
+
+def test_the_shipped_sarl_robust_acts_through_map_aware_without_a_heading():
+    from crowdplan.config import Config
+    from crowdplan.policies.dvl import DVLPolicy
+    from crowdplan.policies.registry import make_policy
+
+    policy = make_policy("sarl_robust", Config())
+    assert isinstance(policy, MapAware) and isinstance(policy.inner, DVLPolicy)
+    assert policy.inner.crowd_size_free and not policy.inner.heading

@@ -43,6 +43,7 @@ class DVLConfig:
     init_from: str = ""  # warm start: RL begins from this DVL/SARL run, checkpoint or shipped name; no imitation
     map_aware: bool = False  # act among obstacles: route subgoals, obstacle edges as entities, no heading (SARL)
     mixture: str = "none"  # none: this config's world | suite: each episode in a benchmark-suite cell, radii 0.3-0.5 m
+    store_timeouts: bool = False  # also store timeouts, the last value bootstrapped; CrowdNav: goal or collision
     # V(s) averaged with V(mirror s): off | decide (validated, kept and evaluated decisions) |
     # train (also acting in training and TD targets, plus mirrored minibatch rows)
     mirror: str = "train"

@@ -286,11 +286,6 @@ class A2CMPTrainer(TrainingLoop):
     def greedy_policy(self) -> Policy:
         return self.policy("greedy")
 
-    def validation_summary(self) -> dict:
-        if self.mixture is None:
-            return super().validation_summary()
-        return self.mixture.validate(self.greedy_policy(), self.ac.validation_cases)
-
     # -- checkpoints (crowdplan.training.a2cmp_state) -------------------------------------------
     def _save(self, which: str) -> None:
         save_state(self, which)

@@ -52,6 +52,7 @@ from crowdplan.training.member_worker import MemberWorker, sgd_steps
 from crowdplan.training.memory import ReplayMemory
 from crowdplan.training.mixture import Mixture, entities, seen_transitions
 from crowdplan.training.warm_start import copy_dvl_start, dvl_start
+from crowdplan.types import Outcome
 
 
 def epsilon_at(episode: int, start: float, end: float, decay_episodes: int) -> float:
@@ -163,9 +164,9 @@ class DVLTrainer(TrainingLoop):
         return rec
 
     def store(self, rec: EpisodeRecord) -> None:
-        """Algorithm 1 line 8: every step into E, exploratory ones too, if the episode qualified
-        (through MapAware, the views the network saw, padded to one width)."""
-        if not qualified(rec):
+        """Algorithm 1 line 8: every step into E, exploratory ones too, if the episode qualified (or timed out,
+        with ``dvl.store_timeouts``: a truncation, its last target bootstrapped). Through MapAware: the views."""
+        if not (qualified(rec) or (self.dc.store_timeouts and rec.outcome == Outcome.TIMEOUT)):
             return
         if self.dc.map_aware:
             self._push(**seen_transitions(rec, self._encode, self.cfg, self.width, pad_value_rows))
@@ -286,11 +287,6 @@ class DVLTrainer(TrainingLoop):
     def greedy_policy(self) -> Policy:
         """What validation scores and checkpoints ship (the policy ``load_policy`` rebuilds)."""
         return self.policy(mirror=self.dc.mirrored_decisions)
-
-    def validation_summary(self) -> dict:
-        if self.mixture is None:
-            return super().validation_summary()
-        return self.mixture.validate(self.greedy_policy(), self.dc.validation_cases)
 
     # -- checkpoints (crowdplan.training.dvl_state) --------------------------------------------
     def _save(self, which: str) -> None:

@@ -20,6 +20,7 @@ from crowdplan.config import A2CMPConfig, Config, DVLConfig
 from crowdplan.policies.base import Policy
 from crowdplan.training.common import better, progress_bar, validate
 from crowdplan.training.logs import MetricsWriter
+from crowdplan.training.mixture import Mixture
 from crowdplan.training.runs import RunFolder, prepare_run_dir
 
 
@@ -40,6 +41,7 @@ class TrainingLoop:
     episode: int  # RL episodes finished
     best: dict | None  # the best validation summary so far
     il_summary: dict | None  # what imitation (or a warm start) left, for checkpoints
+    mixture: Mixture | None = None  # the suite's worlds, when each episode is drawn in one of them
     folder: RunFolder | None = None
     _elapsed_before = 0.0  # training seconds of earlier calls (resumes), from the checkpoint
     _clock: float | None = None  # perf_counter() when this call's training began
@@ -97,6 +99,8 @@ class TrainingLoop:
 
     def validation_summary(self) -> dict:
         """Greedy validation of the current network (a trainer of several worlds validates in each)."""
+        if self.mixture is not None:
+            return self.mixture.validate(self.greedy_policy(), self.schedule.validation_cases)
         return validate(self.cfg, self.greedy_policy(), self.schedule.validation_cases)
 
     def batch_length(self, size: int, period: int) -> int:
