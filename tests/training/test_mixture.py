@@ -178,6 +178,7 @@ def test_a_map_aware_sarl_run_learns_from_padded_views_resumes_bit_identically_a
 
 def test_a_sarl_suite_mixture_run_pads_to_the_widest_cell_and_validates_in_every_cell(tmp_path):
     over = [*SARL_AWARE, "dvl.mixture=suite", "dvl.rl_episodes=4", f"dvl.validation_cases={len(CELLS)}"]
+    over.append("dvl.store_timeouts=true")  # every episode is stored, whatever its outcome
     trainer = DVLTrainer(load_config(overrides=over), tmp_path / "mix", progress=False)
     assert trainer.width == value_input_dim(trainer.mixture.entities)
     trainer.train()
@@ -188,8 +189,8 @@ def test_a_sarl_suite_mixture_run_pads_to_the_widest_cell_and_validates_in_every
     assert sorted(val["cells"]) == sorted(CELLS)
     states = trainer.memory.all()["state"]
     radii = states[:, N_SELF + HUMAN_FEATURES.index("radius") :: N_HUMAN]
-    if len(states) and min(cells) < trainer.mixture.entities:  # a smaller cell's views end in rows of no one
-        assert (radii < 0).any()
+    assert min(cells) + 4 < trainer.mixture.entities  # some episode's cell shows fewer entities than the widest
+    assert len(states) and (radii < 0).any()  # so its views end in rows of no one
 
 
 @pytest.mark.parametrize("aware", [False, True])

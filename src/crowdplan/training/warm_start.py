@@ -42,7 +42,6 @@ def warm_start_source(cfg: Config) -> A2CMPPolicy:
 
 def copy_warm_start(src: A2CMPPolicy, learner: nn.Module, behaviour: nn.Module, init_from: str) -> dict:
     """Copy the start's weights into both networks; returns the run's record of where it started."""
-    from crowdplan.config.legacy import config_from_stored_toml
 
     try:
         learner.load_state_dict(src.net.state_dict())
@@ -51,8 +50,14 @@ def copy_warm_start(src: A2CMPPolicy, learner: nn.Module, behaviour: nn.Module, 
             f"a2cmp.init_from={init_from!r}: {str(err).splitlines()[0]}; use a start with the same attention sizes"
         ) from None
     behaviour.load_state_dict(learner.state_dict())
-    meta = src.checkpoint_meta
-    assert meta is not None, "warm_start_source loads the start from its checkpoint"
+    return start_record(src.checkpoint_meta, init_from)
+
+
+def start_record(meta: dict | None, init_from: str) -> dict:
+    """The run's record of where a warm start came from (its checkpoint's episode, crowd and validation)."""
+    from crowdplan.config.legacy import config_from_stored_toml
+
+    assert meta is not None, "a warm start is loaded from its checkpoint"
     return {
         "warm_start": str(init_from),
         "source_episode": meta.get("episode"),
@@ -92,14 +97,6 @@ def dvl_start(cfg: Config):
 
 def copy_dvl_start(src, model: NumpyRegressor, target: NumpyRegressor, init_from: str) -> dict:
     """Copy the start's weights into the value network and its target; returns the run's record of the start."""
-    from crowdplan.config.legacy import config_from_stored_toml
-
     model.load_state_dict(src.value_net.state_dict())
     target.copy_from(model)
-    meta = src.checkpoint_meta
-    return {
-        "warm_start": str(init_from),
-        "source_episode": meta.get("episode"),
-        "source_humans": config_from_stored_toml(meta["config_toml"]).sim.n_humans,
-        "source_validation": meta.get("best_validation"),
-    }
+    return start_record(src.checkpoint_meta, init_from)
