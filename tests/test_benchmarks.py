@@ -282,3 +282,21 @@ def test_a_jam_is_a_human_stopped_short_of_its_goal_for_the_last_ten_seconds():
     humans[-window:, 1, 2], humans[-window:, 0, 2] = 0.0, 1.0  # stopped at its goal is no jam
     assert jammed(SimpleNamespace(humans=humans, human_goals=goals), window) is False
     assert jammed(SimpleNamespace(humans=humans[:50], human_goals=goals), window) is None  # under 15 s
+
+
+SARL_ACTING = BENCH.parent / "bench_sarl_acting.py"
+
+
+def test_bench_sarl_acting_times_both_forwards_and_restores_the_acting_one(capsys, monkeypatch):
+    from crowdplan.policies.attention_value import AttentionValue
+
+    acting = AttentionValue.__call__
+    monkeypatch.setattr(sys, "argv", [str(SARL_ACTING), "--repeats", "1", "--calls", "1"])
+    runpy.run_path(str(SARL_ACTING), run_name="__main__")
+    out = capsys.readouterr().out
+    rows = [line.split(" | ") for line in out.splitlines() if line.startswith("| ") and "ms" not in line]
+    assert [r[0] for r in rows] == ["| 162 x 5 (0)", "| 162 x 8 (3)", "| 1620 x 12 (0)", "| 1620 x 20 (4)"]
+    for r in rows:
+        assert float(r[1]) > 0 and float(r[3]) > 0 and float(r[6].rstrip(" |")) < 1e-5
+    assert re.search(r"training forward: [0-9.]+ ms; acting forward: [0-9.]+ ms", out)
+    assert AttentionValue.__call__ is acting

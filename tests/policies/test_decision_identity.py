@@ -1,8 +1,10 @@
-"""The shipped DVL and SARL decide exactly as the plain forward pass would: speed work changed no value.
+"""The shipped DVL and SARL decide as the plain forward pass would: speed work changed no decision.
 
 The networks apply bias and ReLU in place (policies/mlp.py). The reference here is the plain
 spelling, ``h @ w + b`` then ``np.maximum(h, 0.0)`` on fresh arrays, patched in for the same
-states; every action value, and so every greedy choice, must be bit-identical.
+states. DVL's action values must be bit-identical. SARL acts through a regrouped forward
+(policies/attention_acting.py) whose float32 sums run in another order, so its action values
+must agree to 1e-5 and every greedy choice must be the same.
 """
 
 import numpy as np
@@ -43,13 +45,24 @@ def observations():
     return [Observation(r.robot[t : t + 1], r.humans[t : t + 1], cfg.sim.time_step_s) for r in recs for t in (0, 5, 12)]
 
 
+def plain_attention_call(self, x):
+    """SARL's training forward (the plain spelling patched in), as the value of acting."""
+    x = np.asarray(x, dtype=np.float32)
+    v, _ = self._forward(x.reshape(-1, x.shape[-1]))
+    return v.reshape(x.shape[:-1])
+
+
 @pytest.mark.parametrize("name", ["dvl", "sarl"])
 def test_shipped_action_values_are_those_of_the_plain_forward_pass(name, observations, monkeypatch):
     policy = make_policy(name, load_config())
     fast = [policy.action_values(o) for o in observations]
     monkeypatch.setattr(attention_value, "dense_forward", plain_dense_forward)
+    monkeypatch.setattr(attention_value.AttentionValue, "__call__", plain_attention_call)
     monkeypatch.setattr(ensemble_value.EnsembleMLP, "_member_forward", plain_member_forward)
     plain = [policy.action_values(o) for o in observations]
     for f, p in zip(fast, plain, strict=True):
-        assert f.tobytes() == p.tobytes()
+        if name == "dvl":
+            assert f.tobytes() == p.tobytes()
+        else:
+            np.testing.assert_allclose(f, p, rtol=1e-5, atol=1e-6)
         assert np.argmax(f, axis=1).tolist() == np.argmax(p, axis=1).tolist()

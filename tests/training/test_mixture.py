@@ -184,7 +184,7 @@ def test_a_sarl_suite_mixture_run_pads_to_the_widest_cell_and_validates_in_every
     trainer.train()
     cells = [trainer.mixture.configs[trainer.mixture.pick(i)].sim.n_humans for i in range(4)]
     rows = [json.loads(line) for line in (tmp_path / "mix" / "metrics.jsonl").read_text().splitlines()]
-    assert len(rows) == 4
+    assert [r["cell"] for r in rows] == [trainer.mixture.names[trainer.mixture.pick(i)] for i in range(4)]
     val = json.loads((tmp_path / "mix" / "validation.jsonl").read_text().splitlines()[0])
     assert sorted(val["cells"]) == sorted(CELLS)
     states = trainer.memory.all()["state"]

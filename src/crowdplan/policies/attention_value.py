@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from crowdplan.policies.attention_acting import acting_values
 from crowdplan.policies.features import HUMAN_FEATURES, SELF_FEATURES
 from crowdplan.policies.mlp import NumpyRegressor, dense_backward, dense_forward, init_dense
 
@@ -63,14 +64,15 @@ class AttentionValue(NumpyRegressor):
         }
 
     # -- forward -----------------------------------------------------------------------------
-    def _forward(self, x: np.ndarray, keep: bool):
+    def _forward(self, x: np.ndarray) -> tuple[np.ndarray, dict]:
+        """The training forward: values and every activation the gradients need."""
         x = np.asarray(x, dtype=np.float32)
         b, n = x.shape[0], (x.shape[1] - N_SELF) // N_HUMAN
         robot = x[:, :N_SELF]
         cache: dict = {"n": n}
         n_feat = self.sizes["feature"][-1]
         if n == 0:
-            pooled, alpha = np.zeros((b, n_feat), np.float32), np.zeros((b, 0), np.float32)
+            pooled = np.zeros((b, n_feat), np.float32)
         else:
             humans = x[:, N_SELF:].reshape(b, n, N_HUMAN)
             pair = np.concatenate([np.broadcast_to(robot[:, None], (b, n, N_SELF)), humans], -1).reshape(b * n, -1)
@@ -99,20 +101,19 @@ class AttentionValue(NumpyRegressor):
             pooled = (alpha[..., None] * feat).sum(axis=1)
             cache["alpha"], cache["feat"] = alpha, feat
         v, cache["value"] = dense_forward(*self.layers["value"], np.concatenate([robot, pooled], -1), False)
-        self.last_attention = alpha
-        return v[:, 0], (cache if keep else None)
+        return v[:, 0], cache
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
+        """V of states (..., 6 + 7N): the acting path (policies/attention_acting.py), not the training one."""
         x = np.asarray(x, dtype=np.float32)
         shape = x.shape[:-1]
-        v, _ = self._forward(x.reshape(-1, x.shape[-1]), keep=False)
-        if self.last_attention is not None:
-            self.last_attention = self.last_attention.reshape(*shape, -1)
+        v, alpha = acting_values(self.layers, x.reshape(-1, x.shape[-1]), N_SELF, N_HUMAN)
+        self.last_attention = alpha.reshape(*shape, -1)
         return v.reshape(shape)
 
     # -- gradients ---------------------------------------------------------------------------
     def _mse_grads(self, x: np.ndarray, target: np.ndarray) -> tuple[float, list[np.ndarray]]:
-        v, c = self._forward(x, keep=True)
+        v, c = self._forward(x)
         err = v - target.astype(np.float32)
         b, n = err.shape[0], c["n"]
         grads = {}
