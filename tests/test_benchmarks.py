@@ -300,3 +300,23 @@ def test_bench_sarl_acting_times_both_forwards_and_restores_the_acting_one(capsy
         assert float(r[1]) > 0 and float(r[3]) > 0 and float(r[6].rstrip(" |")) < 1e-5
     assert re.search(r"training forward: [0-9.]+ ms; acting forward: [0-9.]+ ms", out)
     assert AttentionValue.__call__ is acting
+
+
+FREED = BENCH.parent / "bench_freed_memory.py"
+
+
+@pytest.mark.slow
+def test_bench_freed_memory_times_both_settings_for_both_networks(capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", [str(FREED), "--repeats", "1", "--steps", "2"])
+    runpy.run_path(str(FREED), run_name="__main__")
+    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")][1:]
+    assert [(r[0], r[1]) for r in rows] == [
+        ("| sarl", "glibc defaults"),
+        ("| sarl", "kept"),
+        ("| dvl", "glibc defaults"),
+        ("| dvl", "kept"),
+    ]
+    assert rows[1][3] == "0-0"  # kept memory: no page faults in the learning steps
+    for r in rows:
+        best, worst = (float(x) for x in r[2].split(" / "))
+        assert 0 < best <= worst

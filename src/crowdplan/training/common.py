@@ -9,6 +9,7 @@ from contextlib import contextmanager
 import numpy as np
 import torch
 
+from crowdplan import allocator
 from crowdplan.config import Config
 from crowdplan.envs.rewards import step_discount
 from crowdplan.errors import CrowdplanError
@@ -47,9 +48,14 @@ def stream_seed(seed: int, stream: str) -> int:
 
 
 def setup_threads(seed: int) -> None:
-    """Small networks run fastest single-threaded (BLAS threads only add contention); seed torch's init."""
+    """Small networks run fastest single-threaded (BLAS threads only add contention); seed torch's init.
+
+    Also keeps freed memory in the process (crowdplan/allocator.py): a training step frees and
+    allocates the same arrays, and fresh pages cost SARL's step about 500 page faults.
+    """
     from threadpoolctl import threadpool_limits
 
+    allocator.keep_freed_memory()
     threadpool_limits(1)
     torch.set_num_threads(1)
     torch.manual_seed(seed)
