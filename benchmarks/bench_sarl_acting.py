@@ -107,8 +107,10 @@ def main() -> None:
     new_ms = decision_ms()
     acting = AttentionValue.__call__
     AttentionValue.__call__ = _training_call
-    old_ms = decision_ms()
-    AttentionValue.__call__ = acting
+    try:
+        old_ms = decision_ms()
+    finally:
+        AttentionValue.__call__ = acting
     print(f"\nSARL decision, batch 1: the median over {len(states)} test-case states of the best of {args.calls} calls")
     print(f"training forward: {old_ms:.3f} ms; acting forward: {new_ms:.3f} ms ({old_ms / new_ms:.2f}x)")
 

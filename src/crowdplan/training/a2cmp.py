@@ -272,7 +272,7 @@ class A2CMPTrainer(TrainingLoop):
         """Algorithm 3 lines 6-26: act (6-11, a batch at once), then each in order store (12-13), learn (16-26)."""
         for rec in self.act(self.batch_length(self.ac.act_batch, self.ac.sync_every_episodes)):
             self.store(rec)
-            cell = {} if self.mixture is None else {"cell": self.mixture.names[self.mixture.pick(self.episode)]}
+            cell = self.cell_field(self.episode)
             losses = self.optimise()
             check_finite(losses, self.episode + 1, 'lower a2cmp.lr, or set a2cmp.rl_optimizer = "adam"')
             self.episode += 1

@@ -274,7 +274,7 @@ class DVLTrainer(TrainingLoop):
         eps = epsilon_at(self.episode, dc.epsilon_start, dc.epsilon_end, dc.epsilon_decay_episodes)
         rec = self.act(eps)
         self.store(rec)
-        cell = {} if self.mixture is None else {"cell": self.mixture.names[self.mixture.pick(self.episode)]}
+        cell = self.cell_field(self.episode)
         loss = self.optimise(dc.batches_per_episode)
         self.episode += 1
         yield episode_metrics(rec, self.episode, self.cfg, **cell, **{"train/epsilon": eps, "losses/value": loss})

@@ -103,6 +103,10 @@ class TrainingLoop:
             return self.mixture.validate(self.greedy_policy(), self.schedule.validation_cases)
         return validate(self.cfg, self.greedy_policy(), self.schedule.validation_cases)
 
+    def cell_field(self, episode: int) -> dict[str, str]:
+        """The metrics row's ``cell`` of RL episode ``episode`` (its suite cell), or nothing without a mixture."""
+        return {} if self.mixture is None else {"cell": self.mixture.names[self.mixture.pick(episode)]}
+
     def batch_length(self, size: int, period: int) -> int:
         """Episodes to act side by side now: up to ``size``, never past the end, a multiple of
         ``period`` (the acting network changes there) or a checkpoint (a resumed run starts a batch
