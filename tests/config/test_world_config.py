@@ -13,7 +13,9 @@ from crowdplan.config import ConfigError, WorldConfig, config_from_dict, load_co
         ({"scene": "forest"}, "world.scene: 'forest' is not one of open, corridor"),
         ({"obstacles": [[0, 0, 1]]}, "world.obstacles[0]: needs an even number"),
         ({"obstacles": [[0, 0]]}, "world.obstacles[0]: needs an even number (>= 4)"),
-        ({"obstacles": [[0, 0, 1, "x"]]}, "world.obstacles: expected a number"),
+        ({"obstacles": [[0, 0, 1, "x"]]}, "world.obstacles[0]: expected a number, got 'x'"),
+        ({"obstacles": [[[0, 0], [1, 0], [1, 1]]]}, "world.obstacles[0][0]: expected a number, got the list [0, 0]; give"),
+        ({"obstacle_size_m": [[0.4], 1.0]}, "world.obstacle_size_m[0]: expected a number, got the list [0.4]"),
         ({"n_random_obstacles": 51}, "world.n_random_obstacles: must be between 0 and 50"),
         ({"obstacle_size_m": [1.0]}, "world.obstacle_size_m: give two numbers"),
         ({"obstacle_size_m": [1.0, 0.5]}, "world.obstacle_size_m: needs 0 < low <= high"),
@@ -22,7 +24,8 @@ from crowdplan.config import ConfigError, WorldConfig, config_from_dict, load_co
         ({"observed_obstacles": -1}, "world.observed_obstacles: must be between 0 and 64"),
         ({"human_models": ["zombie"], "model_shares": [1]}, "world.human_models: 'zombie' is not one of"),
         ({"human_models": ["orca", "orca"], "model_shares": [0.5, 0.5]}, "world.human_models: lists a model twice"),
-        ({"human_models": ["orca"]}, "world.model_shares: give one share per entry"),
+        ({"human_models": ["orca", "standing"]}, "world.model_shares: give one share per entry of world.human_models (2)"),
+        ({"human_models": ["orca"], "model_shares": [0.5, 0.5]}, "world.model_shares: give one share per entry"),
         ({"human_models": ["orca", "standing"], "model_shares": [0.5, 0.6]}, "world.model_shares: shares must sum"),
         ({"human_models": ["orca", "standing"], "model_shares": [1.5, -0.5]}, "non-negative"),
         ({"human_v_pref_range": [0.0, 1.0]}, "world.human_v_pref_range: needs 0 < low <= high"),
@@ -86,3 +89,9 @@ def test_overrides_set_world_keys():
 def test_many_obstacles_are_allowed():
     cfg = config_from_dict({"world": {"obstacles": [[k, 0, k + 0.5, 0] for k in range(40)]}})
     assert len(cfg.world.obstacles) == 40
+
+
+def test_a_single_human_model_needs_no_shares() -> None:
+    world = config_from_dict({"world": {"human_models": ["replay"]}}).world
+    assert world.model_shares == (1.0,)
+    assert load_config(None, ['world.human_models=["social_force"]']).world.model_shares == (1.0,)

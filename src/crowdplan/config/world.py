@@ -43,7 +43,7 @@ class WorldConfig:
     door_width_m: float = 1.2  # corridor: width of the doorway in the cross wall at x = 0
     observed_obstacles: int = 4  # obstacle edges (nearest first) in the structured observation; 0: none
     human_models: tuple[str, ...] = ()  # per-human behaviours; empty: sim.human_policy for every human
-    model_shares: tuple[float, ...] = ()  # share of the crowd per entry of human_models (summing to 1)
+    model_shares: tuple[float, ...] = ()  # share of the crowd per entry of human_models (summing to 1); one model: [1.0]
     human_v_pref_range: tuple[float, ...] = ()  # [low, high]: each human's v_pref ~ U; empty: sim.human_v_pref
     human_radius_range: tuple[float, ...] = ()  # [low, high]: each human's radius ~ U; empty: sim settings
     group_size: int = 1  # humans walk in groups of this many (same speed, side by side, one goal); 1: alone
@@ -77,6 +77,8 @@ class WorldConfig:
         for name in self.human_models:
             _check(name in HUMAN_MODELS, "human_models", f"{name!r} is not one of {', '.join(HUMAN_MODELS)}")
         _check(len(set(self.human_models)) == len(self.human_models), "human_models", "lists a model twice")
+        if len(self.human_models) == 1 and not self.model_shares:  # one model is the whole crowd
+            object.__setattr__(self, "model_shares", (1.0,))
         _check(
             len(self.model_shares) == len(self.human_models),
             "model_shares",
@@ -93,7 +95,7 @@ class WorldConfig:
         _check(
             self.tracks_mode != "scene" or self.human_models == ("replay",),
             "tracks_mode",
-            'a replayed scene is the whole crowd; set world.human_models = ["replay"] and model_shares = [1.0]',
+            'a replayed scene is the whole crowd; set world.human_models = ["replay"]',
         )
 
     @property
