@@ -14,6 +14,8 @@ from crowdplan.evaluation.benchmark import (
     describe,
     run_benchmark,
     select_cells,
+    to_markdown,
+    variant_settings,
 )
 from crowdplan.policies.straight import StraightLinePolicy
 
@@ -43,6 +45,18 @@ def test_cells_start_from_the_users_config_but_set_their_own_world():
     base = load_config(None, ["sim.kinematics=unicycle", "world.scene=room"])
     cfg = cell_config(base, "circle-orca-5-visible")
     assert cfg.sim.kinematics == "unicycle" and cfg.world.scene == "open"
+
+
+def test_a_run_under_other_world_settings_is_a_variant_that_names_them():
+    assert variant_settings(load_config(), list(CELLS)) == []
+    # The cells set the crowd size and replace [world]; training sections never reach a cell.
+    unseen = load_config(None, ["sim.n_humans=7", "world.scene=room", "dvl.ensemble=1"])
+    assert variant_settings(unseen, list(CELLS)) == []
+    base = load_config(None, ["sim.kinematics=unicycle", "orca.time_horizon_s=3"])
+    assert variant_settings(base, ["circle-sf-5"]) == ["orca.time_horizon_s=3.0", 'sim.kinematics="unicycle"']
+    result = run_benchmark(base, lambda cfg: StraightLinePolicy(), ["circle-orca-5-visible"], 1)
+    assert result["variant"] == ["orca.time_horizon_s=3.0", 'sim.kinematics="unicycle"']
+    assert "A variant of the suite: every cell with `orca.time_horizon_s=3.0`" in to_markdown("straight", result)
 
 
 def test_select_cells_keeps_the_suite_order_and_rejects_unknown_names():

@@ -60,6 +60,21 @@ def test_results_of_different_suites_or_case_counts_are_refused(tmp_path):
         load_results(tmp_path / "missing")
 
 
+def test_variants_of_the_suite_are_kept_apart_and_named(tmp_path):
+    unicycle = result("orca", 0.5, 0.5)
+    unicycle["variant"] = ['sim.kinematics="unicycle"']
+    write(tmp_path, result("dvl", 0.5, 0.5), unicycle)
+    named = r"different settings \(the suite as defined; sim.kinematics=\"unicycle\"\); keep each"
+    with pytest.raises(LeaderboardError, match=named):
+        load_results(tmp_path)
+    other = result("dvl", 0.5, 0.5)
+    other["variant"] = unicycle["variant"]
+    write(tmp_path, other)
+    text = leaderboard_markdown(load_results(tmp_path), "docs/data/v", "docs/v.md")
+    assert '--set sim.kinematics="unicycle" --out docs/data/v`' in text
+    assert '**A variant of the suite:** every cell runs with `sim.kinematics="unicycle"`.' in text
+
+
 def test_cli_writes_and_checks_the_page(tmp_path, capsys):
     write(tmp_path / "suite", result("dvl", 0.5, 0.5))
     page = tmp_path / "board.md"
@@ -74,7 +89,10 @@ def test_cli_writes_and_checks_the_page(tmp_path, capsys):
     assert len(err) == 2 and all(line.startswith("crowdplan: error: ") for line in err)
 
 
-@pytest.mark.parametrize("data, page", [("suite", "benchmark.md"), ("robust", "robust-recipes.md")])
+@pytest.mark.parametrize(
+    "data, page",
+    [("suite", "benchmark.md"), ("robust", "robust-recipes.md"), ("suite-unicycle", "benchmark-unicycle.md")],
+)
 def test_the_published_leaderboards_are_up_to_date(data, page):
     source = f"docs/data/{data}"
     expected = leaderboard_markdown(load_results(DOCS / "data" / data), source, f"docs/{page}")

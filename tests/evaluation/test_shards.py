@@ -54,3 +54,15 @@ def test_sampling_policies_and_gaps_are_refused():
     a, b = (run_shard(cfg, PolicySpec("straight"), "test", s, 1) for s in (0, 2))
     with pytest.raises(ShardError, match="do not tile"):
         merge_shards([a, b], "test")
+
+
+def test_a_portable_spec_names_its_files_by_absolute_path(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mine.py").write_text("")
+    (tmp_path / "run").mkdir()
+    (tmp_path / "model.zip").write_text("")
+    spec = PolicySpec("mine.py:make", "run").portable()
+    assert spec.name == f"{tmp_path / 'mine.py'}:make" and spec.model == str(tmp_path / "run")
+    assert PolicySpec("sb3:model.zip").portable().name == f"sb3:{tmp_path / 'model.zip'}"
+    named = PolicySpec("a2cmp", "a2cmp_attention_dense", shield=True)  # shipped names and modules stay names
+    assert named.portable() == named and PolicySpec("my_pkg.policies:make").portable().name == "my_pkg.policies:make"

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import argparse
 import re
+import time
 
-from crowdplan.cli.common import int_in, positive_int
+from crowdplan.cli.common import int_in, policy_help, positive_int
 from crowdplan.config import load_config
 from crowdplan.errors import CrowdplanError
 from crowdplan.evaluation.benchmark import EPISODES
@@ -19,7 +20,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "benchmark", help="evaluate a policy on the fixed cells of the benchmark suite, or write its leaderboard"
     )
-    p.add_argument("--policy", default="orca", help="orca, dvl, sarl, a2cmp, a2cmp_attention or straight")
+    p.add_argument("--policy", default="orca", help=policy_help())
     p.add_argument("--model", help="run folder, checkpoint or name of shipped weights (default: the shipped weights)")
     p.add_argument(
         "--shield",
@@ -29,6 +30,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--cells", help="comma-separated cells to run (default: all; an unknown name lists them)")
     p.add_argument("--episodes", type=positive_int, default=EPISODES, help=f"test cases per cell (default {EPISODES})")
     p.add_argument("--batch", type=int_in(1, 4096), default=10, help="episodes stepped at once (default 10)")
+    p.add_argument(
+        "--workers",
+        type=int_in(1, 1024),
+        default=1,
+        help="run this many cells at once as Ray tasks, one CPU each (default 1: in this process); same rows",
+    )
     p.add_argument("--out", help="folder for <label>.json and <label>.md (default: print the table only)")
     p.add_argument("--label", help="name of the policy in the results and their file names (default: --policy)")
     p.add_argument("--table", metavar="DIR", help="write the leaderboard of the results in DIR; evaluate nothing")
@@ -95,8 +102,8 @@ def table(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     from crowdplan.evaluation.benchmark import run_benchmark, select_cells, to_markdown, write_results
+    from crowdplan.evaluation.shards import PolicySpec
     from crowdplan.paths import check_output_dir
-    from crowdplan.policies.registry import make_policy
 
     if args.table:
         return table(args)
@@ -107,11 +114,16 @@ def run(args: argparse.Namespace) -> int:
     if args.out:  # before any work
         check_output_dir(args.out, "--out folder")
     base = load_config(args.config, args.overrides)
+    spec = PolicySpec(args.policy, args.model, nearest=True, shield=args.shield)  # fixed inputs read the nearest
+    t0 = time.perf_counter()
+    if args.workers > 1:
+        from crowdplan.distributed.benchmark import benchmark_on_ray
 
-    def policy_for(cfg):  # fixed-input models read the nearest humans of larger crowds
-        return make_policy(args.policy, cfg, args.model, crowd="nearest", shield=args.shield)
-
-    result = run_benchmark(base, policy_for, cells, args.episodes, args.batch)
+        spec.build(base)  # here first: a wrong policy or model is a one-line error before any task starts
+        result = benchmark_on_ray(base, spec, cells, args.episodes, args.batch, args.workers)
+    else:
+        result = run_benchmark(base, spec.build, cells, args.episodes, args.batch)
+    result["wall_seconds"], result["workers"] = time.perf_counter() - t0, args.workers
     result["model"] = args.model
     result["command"] = _command(args)
     if args.out:

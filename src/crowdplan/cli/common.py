@@ -15,6 +15,13 @@ MAX_DPI = 1000
 MAX_COUNT = 10_000_000  # any count of cases, frames, labels or steps on the command line
 
 
+def policy_help() -> str:
+    """The --policy help of every command that takes one: the registry's names, then the plug-in forms."""
+    from crowdplan.policies.registry import POLICY_NAMES
+
+    return f"{', '.join(POLICY_NAMES)}, a plug-in module:factory or file.py:factory, or sb3:model.zip (docs/plugins.md)"
+
+
 class Parser(argparse.ArgumentParser):
     """argparse with crowdplan's error format: one line, ``crowdplan: error: ...``, exit status 2."""
 

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from crowdplan.cli.common import add_config_args, config_from_args, int_in, positive_int
+from crowdplan.cli.common import add_config_args, config_from_args, int_in, policy_help, positive_int
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -14,8 +14,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--policy",
         default="orca",
-        help="orca, dvl, sarl, a2cmp, a2cmp_attention, straight (a baseline that ignores the crowd), "
-        "a plug-in module:factory or file.py:factory, or sb3:model.zip (docs/plugins.md)",
+        help=policy_help(),
     )
     p.add_argument("--model", help="run folder, checkpoint or name of shipped weights (default: the shipped weights)")
     p.add_argument("--episodes", type=positive_int, help="number of test cases (default 500)")

@@ -14,6 +14,7 @@ from crowdplan.cli.common import (
     config_from_args,
     dpi_int,
     non_negative_int,
+    policy_help,
     positive_float,
     positive_int,
 )
@@ -25,8 +26,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--policy",
         default="orca",
-        help="orca, dvl, sarl, a2cmp, a2cmp_attention, straight, module:factory, file.py:factory or sb3:model.zip "
-        "(ignored with --records)",
+        help=f"{policy_help()}; ignored with --records",
     )
     p.add_argument("--model", help="run folder, checkpoint or name of shipped weights (default: the shipped weights)")
     which = p.add_mutually_exclusive_group()

@@ -84,7 +84,9 @@ def _coerce(value: Any, annotation: Any, key: str) -> Any:
         for i, v in enumerate(value):
             if not nested and isinstance(v, (list, tuple)):
                 where = f"{key}[{i}]" if len(value) > 1 else key
-                raise ConfigError(f"{where}: expected a number, got the list {_short(v)}; give one flat list [a, b, ...]")
+                raise ConfigError(
+                    f"{where}: expected a number, got the list {_short(v)}; give one flat list [a, b, ...]"
+                )
         return tuple(_coerce(v, item_type, f"{key}[{i}]" if nested else key) for i, v in enumerate(value))
     if annotation is bool:
         if isinstance(value, bool):

@@ -43,7 +43,7 @@ class WorldConfig:
     door_width_m: float = 1.2  # corridor: width of the doorway in the cross wall at x = 0
     observed_obstacles: int = 4  # obstacle edges (nearest first) in the structured observation; 0: none
     human_models: tuple[str, ...] = ()  # per-human behaviours; empty: sim.human_policy for every human
-    model_shares: tuple[float, ...] = ()  # share of the crowd per entry of human_models (summing to 1); one model: [1.0]
+    model_shares: tuple[float, ...] = ()  # share of the crowd per human_models entry (sum 1); one model: [1.0]
     human_v_pref_range: tuple[float, ...] = ()  # [low, high]: each human's v_pref ~ U; empty: sim.human_v_pref
     human_radius_range: tuple[float, ...] = ()  # [low, high]: each human's radius ~ U; empty: sim settings
     group_size: int = 1  # humans walk in groups of this many (same speed, side by side, one goal); 1: alone

@@ -7,9 +7,6 @@ episode records only when the caller writes them out.
 
 from __future__ import annotations
 
-from dataclasses import replace
-from pathlib import Path
-
 from crowdplan.config import Config
 from crowdplan.distributed.ray_env import limit_threads, ray_session
 from crowdplan.evaluation.runner import EvaluationResult, evaluate
@@ -41,8 +38,7 @@ def evaluate_cases(
     policy = spec.build(cfg)  # here first: a wrong model is a one-line error before any worker starts
     if len(ranges) == 1:
         return evaluate(cfg, policy, n, phase, batch_size=batch_size, progress=progress, start=start)
-    if spec.model is not None and Path(spec.model).exists():  # workers need not share this working directory
-        spec = replace(spec, model=str(Path(spec.model).resolve()))
+    spec = spec.portable()  # workers need not share this working directory
     with ray_session(num_cpus=len(ranges)) as ray:
         remote = ray.remote(_shard).options(num_cpus=1)
         shards = ray.get([remote.remote(cfg, spec, phase, s, c, batch_size, keep_records) for s, c in ranges])

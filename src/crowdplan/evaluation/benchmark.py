@@ -92,6 +92,29 @@ def cell_config(base: Config, cell: str, extra: tuple[str, ...] = ()) -> Config:
     return config_from_dict(apply_overrides(data, (*CELLS[cell], *extra)))
 
 
+WORLD_SECTIONS = ("sim", "orca", "reward", "actions", "world")  # what the suite fixes: the world and the robot
+
+
+def variant_settings(base: Config, cells: list[str]) -> list[str]:
+    """Where a run's cells differ from the suite's own, as sorted ``section.key=value`` (empty: the suite).
+
+    ``--set`` and ``--config`` reach every cell; a run under a unicycle robot, say, is
+    a variant of the suite, and the leaderboard keeps variants apart. Only the world
+    and the robot count (:data:`WORLD_SECTIONS`): training sections never reach a cell.
+    """
+    out: set[str] = set()
+    default = type(base)()
+    for cell in cells:
+        ours, suite = config_to_dict(cell_config(base, cell)), config_to_dict(cell_config(default, cell))
+        for section in WORLD_SECTIONS:
+            out.update(
+                f"{section}.{key}={json.dumps(value)}"
+                for key, value in ours[section].items()
+                if value != suite[section][key]
+            )
+    return sorted(out)
+
+
 def describe(cfg: Config) -> dict:
     """A cell's axes: scene, crowd size, human models and whether the humans see the robot."""
     scene = cfg.world.scene if cfg.world.scene != "open" else cfg.sim.scenario.replace("_crossing", "")
@@ -106,27 +129,35 @@ def _mean(values: list[float]) -> float:
     return sum(finite) / len(finite) if finite else math.nan
 
 
-def run_benchmark(base: Config, make_policy, cells: list[str], episodes: int, batch_size: int = 10) -> dict:
-    """Evaluate ``make_policy(cfg)`` on each cell; the results as plain data."""
+def run_cell(base: Config, make_policy, cell: str, episodes: int, batch_size: int = 10) -> dict:
+    """One cell's row: its axes and overrides, outcome and social metrics, and its seconds."""
     from crowdplan.evaluation.runner import evaluate
     from crowdplan.evaluation.social import cell_summary
 
-    rows = {}
-    for cell in cells:
-        cfg = cell_config(base, cell)
-        t0 = time.perf_counter()
-        result = evaluate(cfg, make_policy(cfg), episodes, "test", batch_size=batch_size)
-        row = cell_summary(result.records, cfg.sim.discomfort_dist_m)
-        rows[cell] = {**describe(cfg), "overrides": list(CELLS[cell]), **row, "seconds": time.perf_counter() - t0}
+    cfg = cell_config(base, cell)
+    t0 = time.perf_counter()
+    result = evaluate(cfg, make_policy(cfg), episodes, "test", batch_size=batch_size)
+    row = cell_summary(result.records, cfg.sim.discomfort_dist_m)
+    return {**describe(cfg), "overrides": list(CELLS[cell]), **row, "seconds": time.perf_counter() - t0}
+
+
+def collect(base: Config, rows: dict[str, dict], episodes: int) -> dict:
+    """The results of cells' rows (in the suite's order) as plain data: the rows, their means and total seconds."""
     means = {k: _mean([r[k] for r in rows.values()]) for k in MEAN_KEYS}
     return {
         "suite": SUITE,
         "episodes_per_cell": episodes,
+        "variant": variant_settings(base, list(rows)),
         "mean_success": means["success_rate"],
         "means": means,
         "seconds": sum(r["seconds"] for r in rows.values()),
         "cells": rows,
     }
+
+
+def run_benchmark(base: Config, make_policy, cells: list[str], episodes: int, batch_size: int = 10) -> dict:
+    """Evaluate ``make_policy(cfg)`` on each cell, one after another; the results as plain data."""
+    return collect(base, {c: run_cell(base, make_policy, c, episodes, batch_size) for c in cells}, episodes)
 
 
 def _ci(ci: list) -> str:
@@ -144,9 +175,11 @@ def _time(row: dict) -> str:
 
 def to_markdown(policy: str, result: dict) -> str:
     """One table row per cell, then the means over the cells."""
+    variant = result.get("variant") or []
     lines = [
         f"# {policy} on {result['suite']} ({result['episodes_per_cell']} test cases per cell)",
         "",
+        *([f"A variant of the suite: every cell with {', '.join(f'`{v}`' for v in variant)}.", ""] if variant else []),
         "| cell | success (95% CI) | collision (obstacle) | timeout | time s (95% CI) | min sep. m "
         "| intrusion share | intrusions/ep. | irregularity rad |",
         "|---|---|---|---|---|---|---|---|---|",

@@ -9,7 +9,8 @@ sharding it is refused rather than giving results that silently differ.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from pathlib import Path
 
 from crowdplan.config import Config
 from crowdplan.errors import CrowdplanError
@@ -37,6 +38,22 @@ class PolicySpec:
 
         crowd = "nearest" if self.nearest else "exact"
         return make_policy(self.name, cfg, self.model, mode=self.mode, crowd=crowd, shield=self.shield)
+
+    def portable(self) -> PolicySpec:
+        """The same spec with its files (model, plug-in file, SB3 zip) as absolute paths: a worker's
+        working directory need not be this one."""
+        from crowdplan.policies.plugins import SB3_PREFIX
+
+        model, name = self.model, self.name
+        if model is not None and Path(model).exists():
+            model = str(Path(model).resolve())
+        if name.startswith(SB3_PREFIX) and Path(name[len(SB3_PREFIX) :]).exists():
+            name = SB3_PREFIX + str(Path(name[len(SB3_PREFIX) :]).resolve())
+        elif ":" in name:
+            module, _, factory = name.rpartition(":")
+            if module.endswith(".py") and Path(module).is_file():
+                name = f"{Path(module).resolve()}:{factory}"
+        return replace(self, name=name, model=model)
 
 
 @dataclass(frozen=True)
