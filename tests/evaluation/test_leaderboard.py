@@ -91,7 +91,12 @@ def test_cli_writes_and_checks_the_page(tmp_path, capsys):
 
 @pytest.mark.parametrize(
     "data, page",
-    [("suite", "benchmark.md"), ("robust", "robust-recipes.md"), ("suite-unicycle", "benchmark-unicycle.md")],
+    [
+        ("suite", "benchmark.md"),
+        ("robust", "robust-recipes.md"),
+        ("suite-unicycle", "benchmark-unicycle.md"),
+        ("sarl-schedule", "sarl-schedule.md"),
+    ],
 )
 def test_the_published_leaderboards_are_up_to_date(data, page):
     source = f"docs/data/{data}"
