@@ -91,6 +91,19 @@ def test_bench_suite_times_each_cell_and_the_total(capsys, monkeypatch):
     assert float(rows[-1][1].rstrip(" |")) >= float(rows[1][1].rstrip(" |")) >= 0.0  # 0.1 s resolution
 
 
+@pytest.mark.slow
+def test_bench_suite_times_one_process_against_ray_workers_with_the_same_rows(capsys, monkeypatch):
+    pytest.importorskip("ray")
+    cells = "circle-orca-5-visible,room-sf-5"
+    argv = [str(SUITE_BENCH), "--policy", "a2cmp_attention", "--episodes", "1", "--cells", cells, "--workers", "1,2"]
+    monkeypatch.setattr(sys, "argv", argv)
+    runpy.run_path(str(SUITE_BENCH), run_name="__main__")
+    out = capsys.readouterr().out
+    assert "| workers | wall s (best) | cells' seconds summed | rows as one process |" in out
+    rows = [line.split(" | ") for line in out.splitlines() if line.startswith("| 1 |") or line.startswith("| 2 |")]
+    assert [r[0] for r in rows] == ["| 1", "| 2"] and all(r[3] == "yes |" for r in rows)
+
+
 GYM_STEP = BENCH.parent / "bench_gym_step.py"
 
 
