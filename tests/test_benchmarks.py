@@ -13,6 +13,11 @@ import pytest
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_sgd.py"
 
 
+def table_rows(out: str) -> list[list[str]]:
+    """The Markdown table rows a benchmark printed, split at " | " (the first cell keeps its "| ")."""
+    return [line.split(" | ") for line in out.splitlines() if line.startswith("| ")]
+
+
 def test_bench_sgd_runs_and_prints_one_row_per_network(capsys, monkeypatch):
     monkeypatch.setattr(sys, "argv", [str(BENCH), "--steps", "1", "--repeats", "1"])
     runpy.run_path(str(BENCH), run_name="__main__")
@@ -30,7 +35,7 @@ TRAINING = BENCH.parent / "bench_training.py"
 def test_bench_training_quick_prints_one_row_per_algorithm_with_crowdnav_beside(capsys, monkeypatch):
     monkeypatch.setattr(sys, "argv", [str(TRAINING), "--quick"])
     runpy.run_path(str(TRAINING), run_name="__main__")
-    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    rows = table_rows(capsys.readouterr().out)
     assert [r[0] for r in rows[1:]] == ["| dvl", "| dvl, --workers 2", "| sarl", "| a2cmp", "| a2cmp, act_batch 1"]
     for r in rows[1:]:
         il, act, learn, total = (float(x) for x in r[1:5])
@@ -86,7 +91,7 @@ def test_bench_suite_times_each_cell_and_the_total(capsys, monkeypatch):
     argv = [str(SUITE_BENCH), "--policy", "orca", "--episodes", "1", "--cells", "circle-orca-5-visible,room-sf-5"]
     monkeypatch.setattr(sys, "argv", argv)
     runpy.run_path(str(SUITE_BENCH), run_name="__main__")
-    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    rows = table_rows(capsys.readouterr().out)
     assert [r[0] for r in rows[1:]] == ["| circle-orca-5-visible", "| room-sf-5", "| total (best of 1)"]
     assert float(rows[-1][1].rstrip(" |")) >= float(rows[1][1].rstrip(" |")) >= 0.0  # 0.1 s resolution
 
@@ -100,7 +105,7 @@ def test_bench_suite_times_one_process_against_ray_workers_with_the_same_rows(ca
     runpy.run_path(str(SUITE_BENCH), run_name="__main__")
     out = capsys.readouterr().out
     assert "| workers | wall s (best) | cells' seconds summed | rows as one process |" in out
-    rows = [line.split(" | ") for line in out.splitlines() if line.startswith("| 1 |") or line.startswith("| 2 |")]
+    rows = [r for r in table_rows(out) if r[0] in ("| 1", "| 2")]
     assert [r[0] for r in rows] == ["| 1", "| 2"] and all(r[3] == "yes |" for r in rows)
 
 
@@ -112,7 +117,7 @@ def test_bench_gym_step_quick_prints_the_env_and_the_world_side_by_side(capsys, 
     with pytest.raises(SystemExit) as done:
         runpy.run_path(str(GYM_STEP), run_name="__main__")
     assert done.value.code == 0
-    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    rows = table_rows(capsys.readouterr().out)
     assert [r[0] for r in rows[1:]] == ["| gym.make env.step", "| CrowdWorld.step alone"]
     assert all(float(r[1]) > 0.0 for r in rows[1:])
 
@@ -123,7 +128,7 @@ def test_the_numpy_path_benchmarks_time_both_paths_and_check_they_agree(capsys, 
     monkeypatch.setattr(sys, "argv", [str(path), "--quick"])
     runpy.run_path(str(path), run_name="__main__")
     out = capsys.readouterr().out
-    rows = [line.split(" | ") for line in out.splitlines() if line.startswith("| ")]
+    rows = table_rows(out)
     assert [r[0] for r in rows[1:]] == ["| torch", "| numpy"]
     assert all(float(r[1]) > 0.0 for r in rows[1:])
     gap = float(out.rsplit(":", 1)[1])
@@ -136,7 +141,7 @@ DENORMALS = BENCH.parent / "bench_denormals.py"
 def test_bench_denormals_times_the_sgd_step_both_ways_and_finds_the_same_weights(capsys, monkeypatch):
     monkeypatch.setattr(sys, "argv", [str(DENORMALS), "--quick"])
     runpy.run_path(str(DENORMALS), run_name="__main__")
-    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")][1:]
+    rows = table_rows(capsys.readouterr().out)[1:]
     assert len(rows) == 4 and all(r[-1] == "yes |" for r in rows)
     assert all(float(r[2]) > 0.0 and float(r[3]) > 0.0 for r in rows)
     killed = [float(r[1].rstrip("%")) for r in rows]
@@ -161,7 +166,7 @@ CORES = BENCH.parent / "bench_cores.py"
 def test_bench_cores_times_each_workload_alone_and_in_pairs(capsys, monkeypatch):
     monkeypatch.setattr(sys, "argv", [str(CORES), "--seconds", "0.2", "--repeats", "1"])
     runpy.run_path(str(CORES), run_name="__main__")
-    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")][1:]
+    rows = table_rows(capsys.readouterr().out)[1:]
     assert [r[0] for r in rows] == ["| python", "| matmul", "| dvl step"]
     for r in rows:
         alone, pair, slowdown = float(r[1]), float(r[2]), float(r[3].rstrip(" |"))
@@ -245,7 +250,7 @@ def test_shield_horizon_prints_a_row_per_horizon(capsys, monkeypatch):
     with pytest.raises(SystemExit) as done:
         runpy.run_path(str(SHIELD), run_name="__main__")
     assert done.value.code == 0
-    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    rows = table_rows(capsys.readouterr().out)
     assert rows[0][:3] == ["| horizon (steps)", "suite mean", "crowds mean"] and [r[0] for r in rows[1:]] == [
         "| 1",
         "| 4",
@@ -307,7 +312,7 @@ def test_bench_sarl_acting_times_both_forwards_and_restores_the_acting_one(capsy
     monkeypatch.setattr(sys, "argv", [str(SARL_ACTING), "--repeats", "1", "--calls", "1"])
     runpy.run_path(str(SARL_ACTING), run_name="__main__")
     out = capsys.readouterr().out
-    rows = [line.split(" | ") for line in out.splitlines() if line.startswith("| ") and "ms" not in line]
+    rows = [r for r in table_rows(out) if not any("ms" in cell for cell in r)]
     assert [r[0] for r in rows] == ["| 162 x 5 (0)", "| 162 x 8 (3)", "| 1620 x 12 (0)", "| 1620 x 20 (4)"]
     for r in rows:
         assert float(r[1]) > 0 and float(r[3]) > 0 and float(r[6].rstrip(" |")) < 1e-5
@@ -322,7 +327,7 @@ FREED = BENCH.parent / "bench_freed_memory.py"
 def test_bench_freed_memory_times_both_settings_for_both_networks(capsys, monkeypatch):
     monkeypatch.setattr(sys, "argv", [str(FREED), "--repeats", "1", "--steps", "2"])
     runpy.run_path(str(FREED), run_name="__main__")
-    rows = [line.split(" | ") for line in capsys.readouterr().out.splitlines() if line.startswith("| ")][1:]
+    rows = table_rows(capsys.readouterr().out)[1:]
     assert [(r[0], r[1]) for r in rows] == [
         ("| sarl", "glibc defaults"),
         ("| sarl", "kept"),

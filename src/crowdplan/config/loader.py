@@ -83,9 +83,8 @@ def _coerce(value: Any, annotation: Any, key: str) -> Any:
         nested = typing.get_origin(item_type) is tuple
         for i, v in enumerate(value):
             if not nested and isinstance(v, (list, tuple)):
-                where = f"{key}[{i}]" if len(value) > 1 else key
                 raise ConfigError(
-                    f"{where}: expected a number, got the list {_short(v)}; give one flat list [a, b, ...]"
+                    f"{key}[{i}]: expected a number, got the list {_short(v)}; give one flat list [a, b, ...]"
                 )
         return tuple(_coerce(v, item_type, f"{key}[{i}]" if nested else key) for i, v in enumerate(value))
     if annotation is bool:

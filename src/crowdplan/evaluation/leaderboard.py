@@ -33,7 +33,7 @@ SEED = re.compile(r"^(?P<policy>.+)-s(?P<seed>\d+)$")  # labels <policy>-s<k>: s
 README_BEGIN, README_END = "<!-- benchmark:means -->", "<!-- /benchmark:means -->"
 INTRO = """\
 Suite `{suite}`, {episodes} test cases per cell (test case *i* of a cell is the same crowd for every
-policy), written by `crowdplan benchmark --policy P --episodes {episodes} --out {source}`.
+policy), written by `crowdplan benchmark --policy P --episodes {episodes}{sets} --out {source}`.
 Mean success is the unweighted mean over the cells. Definitions of the cells and metrics, and what
 the suite shows: [world.md](world.md#the-benchmark-suite). In brief: *min sep.* is the smallest
 robot-to-human surface gap of an episode, averaged over episodes; *intrusion share* the share of
@@ -181,11 +181,10 @@ def leaderboard_markdown(results: list[dict], source: str = "docs/data/suite", p
     """The page ``page`` of the results in ``source``: the suite means per policy, success per cell, the cells' axes."""
     first = results[0]
     policies = [r["policy"] for r in results]
-    intro = INTRO.format(suite=first["suite"], episodes=first["episodes_per_cell"], source=source)
     variant = first.get("variant") or []
-    if variant:  # a variant names its settings where the command is given
-        sets = " ".join(f"--set {v}" for v in variant)
-        intro = intro.replace(f"--out {source}`", f"{sets} --out {source}`", 1)
+    sets = "".join(f" --set {v}" for v in variant)  # a variant names its settings in the command
+    intro = INTRO.format(suite=first["suite"], episodes=first["episodes_per_cell"], sets=sets, source=source)
+    if variant:
         intro += f"\n\n**A variant of the suite:** every cell runs with {', '.join(f'`{v}`' for v in variant)}."
     lines = [
         "# Benchmark leaderboard" + (f" ({', '.join(variant)})" if variant else ""),
