@@ -93,4 +93,5 @@ def test_the_robust_sarl_preset_fine_tunes_the_shipped_sarl_across_the_suite_wit
         True,
     )
     assert (dc.batches_per_episode, dc.epsilon_start, dc.epsilon_end, dc.heading_feature) == (25, 0.1, 0.1, False)
+    assert (dc.rl_episodes, dc.validation_every) == (2000, 250)  # docs/sarl-schedule.md: 2000 beat 1000
     assert cfg.reward.shaping == "none"  # the start's value means what the new targets mean
