@@ -22,6 +22,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     where.add_argument("--out", help="new run folder (default runs/<algo>-seed<seed>)")
     where.add_argument("--resume", metavar="RUN_DIR", help="continue a killed run from its last checkpoint")
     p.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
+    p.add_argument(
+        "--rl-episodes",
+        type=positive_int,
+        metavar="N",
+        help="with --resume: train on to N RL episodes in all, more than the run was set to (recorded in its "
+        "config.toml); the run a schedule of N makes from the start",
+    )
     p.add_argument("--seed", type=non_negative_int, help="training seed (config key seed)")
     p.add_argument(
         "--teacher", help="A2CMP: DVL run folder or checkpoint giving the demonstrations (default: shipped DVL)"
@@ -59,7 +66,16 @@ def run(args: argparse.Namespace) -> int:
         if not (run_dir / "config.toml").is_file():
             raise RunDirError(f"cannot resume {str(run_dir)!r}: it holds no config.toml")
         cfg = load_stored_config(run_dir / "config.toml")
+        if args.rl_episodes is not None:
+            from crowdplan.training.longer import with_rl_episodes
+
+            cfg = with_rl_episodes(cfg, args.algo, args.rl_episodes)
     else:
+        if args.rl_episodes is not None:
+            raise CrowdplanError(
+                f"--rl-episodes lengthens a resumed run; for a new one pass --set {args.algo}.rl_episodes="
+                f"{args.rl_episodes}"
+            )
         extra = [f"seed={args.seed}"] if args.seed is not None else []
         if args.no_il:
             extra.append("a2cmp.imitation=false")

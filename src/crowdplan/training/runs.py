@@ -22,6 +22,7 @@ from crowdplan.errors import CrowdplanError
 from crowdplan.paths import check_output_dir
 from crowdplan.provenance import provenance
 from crowdplan.training.logs import MetricsWriter, write_atomic  # noqa: F401  (MetricsWriter: its old home)
+from crowdplan.training.longer import record_longer_schedule
 
 try:  # POSIX; elsewhere runs are not locked (documented in docs/reliability.md)
     import fcntl
@@ -236,6 +237,8 @@ def prepare_run_dir(
 ) -> RunFolder:
     """Open a training-run folder (see :func:`open_run`); a new one gets config.toml and run.json.
 
+    A resumed one whose ``cfg`` asks for more RL episodes records them (crowdplan.training.longer).
+
     ``info`` adds entries to run.json (e.g. the A2CMP teacher).
     """
     folder = open_run(path, "train", resume, overwrite)
@@ -251,6 +254,12 @@ def prepare_run_dir(
                 **(info or {}),
             }
             write_atomic(folder.path / "run.json", json.dumps(record, indent=2) + "\n")
+        except BaseException:
+            folder.release()
+            raise
+    else:
+        try:
+            record_longer_schedule(folder.path, cfg, "dvl" if algo == "dvl" else "a2cmp")  # under the lock
         except BaseException:
             folder.release()
             raise
