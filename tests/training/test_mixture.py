@@ -12,6 +12,7 @@ from crowdplan.config import load_config
 from crowdplan.errors import CrowdplanError
 from crowdplan.evaluation.benchmark import CELLS
 from crowdplan.policies.attention_value import N_HUMAN, N_SELF
+from crowdplan.policies.base import Observation
 from crowdplan.policies.features import HUMAN_FEATURES, value_input_dim
 from crowdplan.policies.loading import load_policy
 from crowdplan.policies.map_aware import MapAware
@@ -216,3 +217,16 @@ def test_the_shipped_sarl_robust_acts_through_map_aware_without_a_heading():
     policy = make_policy("sarl_robust", Config())
     assert isinstance(policy, MapAware) and isinstance(policy.inner, DVLPolicy)
     assert policy.inner.crowd_size_free and not policy.inner.heading
+
+
+def test_a_unicycle_scene_gets_the_shipped_robust_unicycle_planner_with_its_heading():
+    from crowdplan.evaluation.runner import evaluate
+    from crowdplan.policies.registry import make_policy
+
+    cfg = load_config(overrides=["sim.kinematics=unicycle", "world.scene=corridor", "sim.n_humans=2"])
+    policy = make_policy("a2cmp_robust", cfg)
+    assert isinstance(policy, MapAware) and policy.actions.kinematics == "unicycle"
+    robot = np.array([[0.0, -4.0, 0.0, 0.0, 0.3, 0.0, 4.0, 1.0, 0.4]])  # heading 0.4 rad, goal straight up
+    obs = Observation(robot, np.zeros((1, 0, 5)), 0.25, max_turn_rad=np.pi / 4)
+    assert policy.view(obs).robot[0, T.R_THETA] == 0.4  # a unicycle's heading is its real orientation: kept
+    assert evaluate(cfg, policy, episodes=2).summary["episodes"] == 2

@@ -28,6 +28,8 @@ ORDER = (
     "sarl_robust_shield",
     "a2cmp_robust",
     "a2cmp_robust_shield",
+    "a2cmp_robust_unicycle",
+    "a2cmp_robust_unicycle_shield",
 )
 SEED = re.compile(r"^(?P<policy>.+)-s(?P<seed>\d+)$")  # labels <policy>-s<k>: seed k of one training recipe
 README_BEGIN, README_END = "<!-- benchmark:means -->", "<!-- /benchmark:means -->"
@@ -41,12 +43,13 @@ steps with a human closer than `sim.discomfort_dist_m` (0.2 m); *irregularity* t
 the robot's velocity and the straight line to its goal; *of which obstacles* the episodes ended on a
 wall, pillar or table. DVL, SARL, A2CMP and A2CMP-attention are the shipped weights, trained in the
 paper's open world of 5 ORCA humans, and drive as if there were no walls; so do
-`a2cmp_attention_dense` (A2CMP-attention trained among 10, then 20 humans) and the `_unicycle`
-models (trained for a robot that turns at most π/4 a step, judged in the suite's unicycle variant,
-[benchmark-unicycle.md](benchmark-unicycle.md)). `a2cmp_robust` is
+`a2cmp_attention_dense` (A2CMP-attention trained among 10, then 20 humans), `dvl_unicycle` and
+`a2cmp_attention_unicycle` (trained for a robot that turns at most π/4 a step, judged in the suite's
+unicycle variant, [benchmark-unicycle.md](benchmark-unicycle.md)). `a2cmp_robust` is
 A2CMP-attention fine-tuned across the suite's worlds on training cases
-([world.md](world.md#learned-policies-among-obstacles)), `sarl_robust` the shipped SARL fine-tuned
-the same way by deep V-learning, and `<policy>_shield` the same models behind the safety shield
+([world.md](world.md#learned-policies-among-obstacles)), `a2cmp_robust_unicycle` the unicycle
+A2CMP-attention fine-tuned the same way, `sarl_robust` the shipped SARL fine-tuned the same way by
+deep V-learning, and `<policy>_shield` the same models behind the safety shield
 (`--shield`, [world.md](world.md#the-safety-shield)); results
 labelled `<policy>-s<k>` are training seeds of one recipe, shown as one row, mean ± sample standard
 deviation over the seeds.
