@@ -5,6 +5,7 @@ Usage::
     python benchmarks/eth_ucy_replay.py --data DIR                  # every *.txt in DIR, 10 walkers, 100 cases
     python benchmarks/eth_ucy_replay.py --data DIR --humans 20 --policies orca,a2cmp_robust,a2cmp_robust+shield
     python benchmarks/eth_ucy_replay.py --data DIR --scene          # each recording as it happened
+    python benchmarks/eth_ucy_replay.py --data DIR --scene --set sim.kinematics=unicycle --policies orca,a2cmp_robust
 
 crowdplan ships no recorded data (the ETH and UCY recordings have their own terms); bring the
 files in the common ``frame id x y`` text form (Social-GAN's and Trajectron++'s ``raw`` folders use
@@ -67,6 +68,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=100, help="test cases per file (default 100)")
     ap.add_argument("--policies", default=POLICIES, help=f"comma-separated (default {POLICIES})")
     ap.add_argument("--md", help="also write the table to this Markdown file")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="one more setting for every column, e.g. sim.kinematics=unicycle (repeatable)",
+    )
     args = ap.parse_args(argv)
     if args.humans is None:
         args.humans = 80 if args.scene else 10
@@ -83,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
             name, shield = spec.removesuffix("+shield"), spec.endswith("+shield")
             cells = []
             for path in files:
-                cfg = load_config(None, replay_overrides(path, args.humans, args.scene))
+                cfg = load_config(None, [*replay_overrides(path, args.humans, args.scene), *args.set])
                 policy = make_policy(name, cfg, crowd="nearest", shield=shield)
                 s = evaluate(cfg, policy, args.episodes, "test", batch_size=10).summary
                 cells.append((s["success_rate"], s["collision_rate"], s["timeout_rate"]))
@@ -99,6 +107,7 @@ def main(argv: list[str] | None = None) -> int:
             if args.scene
             else f"{args.humans} replayed walkers"
         )
+        + "".join(f", `{setting}`" for setting in args.set)
         + f", {args.episodes} test cases per file; success (collision, timeout)",
         "",
         f"Files: {digests}.",

@@ -241,6 +241,23 @@ def test_eth_ucy_replay_replays_a_scene_as_it_happened(tmp_path, capsys, monkeyp
     assert [line.split(" | ")[0] for line in out.splitlines() if line.startswith("| ")] == ["| policy", "| straight"]
 
 
+def test_eth_ucy_replay_applies_settings_to_every_column_and_names_them(tmp_path, capsys, monkeypatch):
+    from importlib import resources
+
+    (tmp_path / "a.txt").write_text((resources.files("crowdplan") / "data" / "eth_ucy_example.txt").read_text())
+    base = [str(REPLAY), "--data", str(tmp_path), "--episodes", "2", "--policies", "a2cmp_robust"]
+    monkeypatch.setattr(sys, "argv", [*base, "--set", "sim.kinematics=unicycle"])
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(REPLAY), run_name="__main__")
+    assert done.value.code == 0  # a2cmp_robust in a unicycle world: the unicycle weights (holonomic ones refuse)
+    assert capsys.readouterr().out.startswith("10 replayed walkers, `sim.kinematics=unicycle`, 2 test cases")
+    monkeypatch.setattr(sys, "argv", [*base, "--set", "sim.kinematic=unicycle"])
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(REPLAY), run_name="__main__")
+    err = capsys.readouterr().err
+    assert done.value.code == 2 and err.startswith("eth_ucy_replay: ") and len(err.strip().splitlines()) == 1
+
+
 SHIELD = BENCH.parent / "shield_horizon.py"
 
 
