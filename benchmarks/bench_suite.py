@@ -27,19 +27,15 @@ import json  # noqa: E402
 import time  # noqa: E402
 
 from crowdplan.config import load_config  # noqa: E402
-from crowdplan.evaluation.benchmark import EPISODES, SUITE, run_benchmark, select_cells  # noqa: E402
+from crowdplan.distributed.benchmark import benchmark_cells  # noqa: E402
+from crowdplan.evaluation.benchmark import EPISODES, SUITE, select_cells  # noqa: E402
 from crowdplan.evaluation.shards import PolicySpec  # noqa: E402
 
 
 def _timed(base, spec: PolicySpec, cells, episodes: int, batch: int, workers: int) -> tuple[float, dict]:
     """(wall seconds, result) of one run in this process (``workers`` 1) or as Ray tasks."""
     t0 = time.perf_counter()
-    if workers == 1:
-        result = run_benchmark(base, spec.build, cells, episodes, batch)
-    else:
-        from crowdplan.distributed.benchmark import benchmark_on_ray
-
-        result = benchmark_on_ray(base, spec, cells, episodes, batch, workers)
+    result = benchmark_cells(base, spec, cells, episodes, batch, workers)
     return time.perf_counter() - t0, result
 
 

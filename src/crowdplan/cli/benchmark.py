@@ -101,7 +101,8 @@ def table(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    from crowdplan.evaluation.benchmark import run_benchmark, select_cells, to_markdown, write_results
+    from crowdplan.distributed.benchmark import benchmark_cells  # Ray itself only for --workers > 1
+    from crowdplan.evaluation.benchmark import select_cells, to_markdown, write_results
     from crowdplan.evaluation.shards import PolicySpec
     from crowdplan.paths import check_output_dir
 
@@ -116,13 +117,7 @@ def run(args: argparse.Namespace) -> int:
     base = load_config(args.config, args.overrides)
     spec = PolicySpec(args.policy, args.model, nearest=True, shield=args.shield)  # fixed inputs read the nearest
     t0 = time.perf_counter()
-    if args.workers > 1:
-        from crowdplan.distributed.benchmark import benchmark_on_ray
-
-        spec.build(base)  # here first: a wrong policy or model is a one-line error before any task starts
-        result = benchmark_on_ray(base, spec, cells, args.episodes, args.batch, args.workers)
-    else:
-        result = run_benchmark(base, spec.build, cells, args.episodes, args.batch)
+    result = benchmark_cells(base, spec, cells, args.episodes, args.batch, args.workers)
     result["wall_seconds"], result["workers"] = time.perf_counter() - t0, args.workers
     result["model"] = args.model
     result["command"] = _command(args)

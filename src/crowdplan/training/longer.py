@@ -18,7 +18,7 @@ import json
 import sys
 from pathlib import Path
 
-from crowdplan.config import Config, ConfigError
+from crowdplan.config import Config, ConfigError, apply_overrides, config_from_dict, config_to_dict
 from crowdplan.config.legacy import load_stored_config
 from crowdplan.config.loader import to_toml
 from crowdplan.errors import CrowdplanError
@@ -31,8 +31,6 @@ class ScheduleError(CrowdplanError):
 
 def with_rl_episodes(cfg: Config, algo: str, episodes: int) -> Config:
     """``cfg`` with ``<algo>.rl_episodes = episodes`` (validated as any setting is)."""
-    from crowdplan.config import apply_overrides, config_from_dict, config_to_dict
-
     return config_from_dict(apply_overrides(config_to_dict(cfg), [f"{algo}.rl_episodes={episodes}"]))
 
 

@@ -242,8 +242,10 @@ def prepare_run_dir(
     ``info`` adds entries to run.json (e.g. the A2CMP teacher).
     """
     folder = open_run(path, "train", resume, overwrite)
-    if folder.fresh:
-        try:
+    try:
+        if not folder.fresh:
+            record_longer_schedule(folder.path, cfg, "dvl" if algo == "dvl" else "a2cmp")  # under the lock
+        else:
             save_config(cfg, folder.path / "config.toml")
             record = {
                 "algo": algo,
@@ -254,15 +256,9 @@ def prepare_run_dir(
                 **(info or {}),
             }
             write_atomic(folder.path / "run.json", json.dumps(record, indent=2) + "\n")
-        except BaseException:
-            folder.release()
-            raise
-    else:
-        try:
-            record_longer_schedule(folder.path, cfg, "dvl" if algo == "dvl" else "a2cmp")  # under the lock
-        except BaseException:
-            folder.release()
-            raise
+    except BaseException:
+        folder.release()
+        raise
     return folder
 
 
